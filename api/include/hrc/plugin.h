@@ -1,0 +1,244 @@
+/* hrc/plugin.h — the C ABI between hrcd (the host) and a plugin shared library.
+ *
+ * Why C: a plugin built by another compiler, standard library or C++ standard must
+ * still load. Nothing but C types crosses this line: no C++ object, exception or STL
+ * type. JSON crosses as UTF-8 bytes plus a length (not NUL-terminated unless stated).
+ * The C++ SDK in hrc/plugin.hpp wraps all of this; most authors never touch it directly.
+ * Walkthrough and rules: docs/plugins.md.
+ *
+ * Shape (after CLAP and LV2):
+ *   - one exported symbol, `hrc_plugin_entry`, returns a static hrc_plugin_descriptor;
+ *   - the descriptor states the ABI version, id, version, kind, the event types the
+ *     plugin may propose, the actions it offers, and a factory (`create`);
+ *   - `create` receives the host services (hrc_host) and returns an instance
+ *     (hrc_plugin): a vtable of start_action / cancel / destroy, plus the world
+ *     hooks (hrc_world) for kind "hrc.world/1".
+ *
+ * Versioning: HRC_ABI_MAJOR changes when an existing field or function changes meaning
+ * or position; the host refuses any other major. HRC_ABI_MINOR grows when fields are
+ * appended at the END of a struct. Every struct begins with `size` = sizeof as the
+ * writer compiled it; a reader reads nothing past `size` and treats absent trailing
+ * fields as NULL/0. So an old host loads a newer plugin and vice versa within a major.
+ *
+ * Thread contracts, on every function pointer:
+ *   [core-thread]  called only on the host's core thread, never concurrently with any
+ *                  other [core-thread] call into the same instance.
+ *   [thread-safe]  the host may call it from any of its worker threads, concurrently
+ *                  with itself and with every other [thread-safe] function of the
+ *                  instance (but never concurrently with destroy).
+ *   [any-thread]   a host service: the plugin may call it from any thread, including
+ *                  its own threads and from inside any callback the host made into it.
+ *                  The host never blocks it on another plugin call.
+ *
+ * Compiles as C11 and as C++17/C++20 (tested: daemon/host/abi_headers_*).
+ */
+#ifndef HRC_PLUGIN_H_
+#define HRC_PLUGIN_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HRC_ABI_MAJOR 1
+#define HRC_ABI_MINOR 0
+
+/* Kind strings: "<family>/<major of that family's contract>". */
+#define HRC_KIND_PERCEPTION "hrc.perception/1"
+#define HRC_KIND_ALLOCATION "hrc.allocation/1"
+#define HRC_KIND_MOTION "hrc.motion/1"
+#define HRC_KIND_SPEECH "hrc.speech/1"
+#define HRC_KIND_WORLD "hrc.world/1"
+
+#if defined(_WIN32)
+#define HRC_PLUGIN_EXPORT __declspec(dllexport)
+#else
+#define HRC_PLUGIN_EXPORT __attribute__((visibility("default")))
+#endif
+
+/* Virtual time in nanoseconds since the run's virtual epoch. */
+typedef int64_t hrc_vtime;
+/* "No time": a deadline that never expires, or no scheduled event. */
+#define HRC_VTIME_NONE INT64_MAX
+
+/* Status codes returned by host services and plugin calls. 0 is success. */
+typedef int32_t hrc_status;
+#define HRC_OK 0
+#define HRC_E_INVALID_ARGUMENT 1 /* malformed JSON, NULL where a value is required */
+#define HRC_E_NOT_FOUND 2        /* unknown or expired request id (result discarded) */
+#define HRC_E_PERMISSION 3       /* undeclared event type; another plugin's request id */
+#define HRC_E_UNAVAILABLE 4      /* queue full past its deadline, host shutting down */
+#define HRC_E_UNSUPPORTED 5      /* reserved service (frames in ABI 1.0), unknown action */
+#define HRC_E_INTERNAL 6         /* the plugin failed in a way it cannot describe */
+
+/* Outcome of an action, as reported by hrc_host.complete. */
+typedef int32_t hrc_outcome;
+#define HRC_OUTCOME_OK 0
+#define HRC_OUTCOME_FAILURE 1
+
+/* Log levels for hrc_host.log. */
+typedef int32_t hrc_log_level;
+#define HRC_LOG_TRACE 0
+#define HRC_LOG_DEBUG 1
+#define HRC_LOG_INFO 2
+#define HRC_LOG_WARN 3
+#define HRC_LOG_ERROR 4
+
+/* A request id: the core makes it from the sequence number of the input whose step
+ * produced the action request, and the request's index among that step's outputs.
+ * Passed by value; printed as "seq.index" (e.g. "42.0") in logs and JSON.
+ * Two ids are equal iff both fields are equal. `reserved` is 0. */
+typedef struct hrc_request_id {
+  uint64_t seq;
+  uint32_t index;
+  uint32_t reserved;
+} hrc_request_id;
+
+/* A camera frame from the host's frame ring (DESIGN.md, "Large data").
+ * RESERVED in ABI 1.0: frame_get returns HRC_E_UNSUPPORTED. The layout is fixed now
+ * so that perception plugins built against 1.0 keep working when frames arrive. */
+typedef struct hrc_frame {
+  size_t size;
+  uint64_t frame_id;
+  hrc_vtime vtime;      /* capture time */
+  uint32_t width;
+  uint32_t height;
+  const uint8_t* rgb;   /* width*height*3 bytes, row-major, owned by the host */
+  const uint16_t* depth; /* width*height depth values in mm, 0 = none, owned by the host */
+} hrc_frame;
+
+/* Services the host offers one plugin instance. Owned by the host; valid from create()
+ * until destroy() returns. Always pass `ctx` as the first argument. */
+typedef struct hrc_host {
+  size_t size;
+  void* ctx;
+
+  /* [any-thread] Propose an input event of `event_type` (one of the descriptor's
+   * event_types) with payload `json` (a JSON object, `len` bytes) at virtual time
+   * `vtime`. The host stamps the plugin id as the source. Returns HRC_OK once queued;
+   * HRC_E_PERMISSION for an undeclared type, HRC_E_INVALID_ARGUMENT for bad JSON,
+   * HRC_E_UNAVAILABLE when the queue stays full past its deadline. `event_type` is
+   * NUL-terminated. Nothing is kept after return. */
+  hrc_status (*propose)(void* ctx, const char* event_type, const char* json, size_t len,
+                        hrc_vtime vtime);
+
+  /* [any-thread] Report the result of the request `id` that this instance received in
+   * start_action. Exactly one completion per request; `json` is a JSON object (may be
+   * NULL with len 0, meaning {}); on failure it should carry {"error": "..."}.
+   * `vtime` is the virtual time at which the result holds. Returns HRC_OK;
+   * HRC_E_NOT_FOUND if the id is unknown or expired (the result is discarded and the
+   * host records that); HRC_E_PERMISSION if the id belongs to another plugin;
+   * HRC_E_INVALID_ARGUMENT if `json` is not a JSON object (the request then fails). */
+  hrc_status (*complete)(void* ctx, hrc_request_id id, hrc_outcome outcome, const char* json,
+                         size_t len, hrc_vtime vtime);
+
+  /* [any-thread] Log one message (`len` bytes of UTF-8) with the plugin id attached. */
+  void (*log)(void* ctx, hrc_log_level level, const char* msg, size_t len);
+
+  /* [any-thread] This plugin's config section as a JSON object ("{}" if the cell
+   * config gives none). Sets *len; the bytes are NUL-terminated and owned by the host,
+   * valid until destroy() returns. */
+  const char* (*config)(void* ctx, size_t* len);
+
+  /* [any-thread] The core's current virtual time. */
+  hrc_vtime (*now_vtime)(void* ctx);
+
+  /* [any-thread] Nonzero once the request should stop: cancelled by the core or the
+   * operator, past its deadline, or failed by the watchdog. A long action polls it. */
+  int (*is_cancelled)(void* ctx, hrc_request_id id);
+
+  /* [any-thread] RESERVED (ABI 1.0 returns HRC_E_UNSUPPORTED). Fill *out (whose
+   * `size` the caller sets) with frame `frame_id`; the pixels stay valid until
+   * frame_release(frame_id) is called by this plugin. */
+  hrc_status (*frame_get)(void* ctx, uint64_t frame_id, hrc_frame* out);
+  /* [any-thread] RESERVED. Release a frame obtained by frame_get. */
+  void (*frame_release)(void* ctx, uint64_t frame_id);
+} hrc_host;
+
+typedef struct hrc_plugin hrc_plugin;
+
+/* World hooks: present (non-NULL hrc_plugin.world) iff kind is "hrc.world/1".
+ * The world protocol (DESIGN.md): virtual time advances only when the core is
+ * quiescent; then the core asks every world for next_time, takes the minimum over
+ * those and its own timers, and calls advance(t). All hooks are [core-thread]; a
+ * world may call propose/complete from inside them. */
+typedef struct hrc_world {
+  size_t size;
+
+  /* [core-thread] A derived record the world subscribed to (action requests, verbal
+   * messages), as a JSON object, `len` bytes; borrowed for the call only. */
+  void (*deliver)(const hrc_plugin* self, const char* record_json, size_t len);
+
+  /* [core-thread] Set *t to the earliest virtual time at which the world has something
+   * scheduled and return nonzero; return 0 if nothing is scheduled. */
+  int (*next_time)(const hrc_plugin* self, hrc_vtime* t);
+
+  /* [core-thread] Virtual time is now `t`: propose/complete everything scheduled at
+   * exactly `t` (before returning). Never called with t below an earlier advance. */
+  void (*advance)(const hrc_plugin* self, hrc_vtime t);
+
+  /* [core-thread] After a restart, before any other hook: the last recorded virtual
+   * time and this world's own recorded events (a JSON array, `len` bytes), so it can
+   * rebuild its schedule. */
+  void (*resume)(const hrc_plugin* self, hrc_vtime last_vtime, const char* events_json,
+                 size_t len);
+} hrc_world;
+
+/* One plugin instance, owned by the plugin; the host releases it with destroy(). */
+struct hrc_plugin {
+  size_t size;
+  void* plugin_data; /* the plugin's own; the host never reads it */
+
+  /* [thread-safe] Begin action `action` (NUL-terminated, one of the descriptor's
+   * actions) for request `id` with arguments `args_json` (a JSON object, `len` bytes,
+   * borrowed for the call) and virtual deadline `deadline` (HRC_VTIME_NONE = none).
+   * MUST return at once: long work goes to the plugin's own thread, which later calls
+   * host->complete. It may also complete before returning. Returns HRC_OK, or an
+   * error code, after which the host fails the request itself (do not also complete).
+   * The host's watchdog marks the plugin unhealthy if this does not return in time. */
+  hrc_status (*start_action)(const hrc_plugin* self, hrc_request_id id, const char* action,
+                             const char* args_json, size_t len, hrc_vtime deadline);
+
+  /* [thread-safe] Stop working on `id` if still running (deadline passed, operator
+   * abort). Any later completion for it is discarded. May be NULL. */
+  void (*cancel)(const hrc_plugin* self, hrc_request_id id);
+
+  /* [core-thread] Release the instance. No call into it is in progress or follows;
+   * the plugin's own threads must be joined before it returns. */
+  void (*destroy)(const hrc_plugin* self);
+
+  /* Kind "hrc.world/1" only, else NULL. Owned by the plugin, valid until destroy. */
+  const hrc_world* world;
+};
+
+/* What hrc_plugin_entry returns: static data, valid while the library is loaded. */
+typedef struct hrc_plugin_descriptor {
+  size_t size;
+  uint32_t abi_major; /* HRC_ABI_MAJOR the plugin was built against */
+  uint32_t abi_minor; /* HRC_ABI_MINOR the plugin was built against */
+  const char* id;      /* unique, reverse-DNS-ish: "hrc.speech.console" */
+  const char* version; /* the plugin's own version: "0.1.0" */
+  const char* kind;    /* one of HRC_KIND_* */
+  /* NULL-terminated lists (a NULL pointer = empty list). */
+  const char* const* event_types; /* input event types it may propose: "observation" */
+  const char* const* actions;     /* action names it offers: "speech.say" */
+  const char* description;        /* one line for `hrcctl plugins`; may be NULL */
+
+  /* [core-thread] Create an instance. `host` outlives it. Returns NULL on failure,
+   * after logging the reason through host->log. Called once per load. */
+  const hrc_plugin* (*create)(const hrc_host* host);
+} hrc_plugin_descriptor;
+
+/* The only exported symbol of a plugin library. [core-thread]; may be called more than
+ * once and must return the same pointer each time. */
+typedef const hrc_plugin_descriptor* (*hrc_plugin_entry_fn)(void);
+#define HRC_PLUGIN_ENTRY_SYMBOL "hrc_plugin_entry"
+HRC_PLUGIN_EXPORT const hrc_plugin_descriptor* hrc_plugin_entry(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* HRC_PLUGIN_H_ */

@@ -1,0 +1,229 @@
+// daemon/host/plugin_host.h — the plugin host: loads plugin libraries through the C ABI
+// of hrc/plugin.h, dispatches action requests to them on a worker pool, and hands
+// everything they report to the core through ONE interface, HostSink.
+//
+// Why here: the core thread is the only writer (DESIGN.md, "Data flow"). The host never
+// touches state; it validates what plugins say (declared event types, own request ids,
+// well-formed JSON), stamps the source, turns exceptions, missed deadlines, hangs and
+// malformed results into failure completions, and records what it discards or refuses
+// as notices. The core turns each callback into a queued input.
+//
+// Request lifecycle: Dispatch(id) → pending → exactly one Completion (from the plugin,
+// or a failure made by the host: start error, malformed result, FailRequest, watchdog,
+// disabled plugin) → expired. A plugin result for an expired or unknown id is
+// discarded with a kDiscarded notice.
+#pragma once
+
+#include <chrono>
+#include <compare>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hrc/plugin.h"
+#include "hrc/status.hpp"
+
+namespace hrc::host {
+
+// Virtual time in ns, as in the ABI (hrc_vtime). kNoTime = HRC_VTIME_NONE.
+using VTime = int64_t;
+inline constexpr VTime kNoTime = HRC_VTIME_NONE;
+
+// (input seq, output index), as made by the model engine. Printed "seq.index".
+struct RequestId {
+  uint64_t seq = 0;
+  uint32_t index = 0;
+  auto operator<=>(const RequestId&) const = default;
+  std::string ToString() const { return std::to_string(seq) + "." + std::to_string(index); }
+  hrc_request_id ToC() const { return hrc_request_id{seq, index, 0}; }
+  static RequestId FromC(hrc_request_id c) { return RequestId{c.seq, c.index}; }
+};
+
+// An input event a plugin proposed, validated: `event_type` is declared by the plugin,
+// `payload` is a JSON object. `source` is the plugin id (stamped by the host).
+struct Proposal {
+  std::string source;
+  std::string event_type;
+  nlohmann::json payload;
+  VTime vtime = 0;
+};
+
+enum class Outcome { kOk, kFailure, kTimeout };
+const char* OutcomeName(Outcome o);  // "ok" | "failure" | "timeout"
+
+// The single answer to a dispatched request. `result` is a JSON object; for a failure
+// made by the host it is {"error": reason}. `by_host` tells the host made it (an
+// exception caught by the SDK counts as the plugin's own failure).
+struct Completion {
+  RequestId request;
+  std::string source;  // plugin id that owned the request
+  std::string action;
+  Outcome outcome = Outcome::kOk;
+  nlohmann::json result = nlohmann::json::object();
+  VTime vtime = 0;
+  bool by_host = false;
+};
+
+// Something the host did that belongs in the log as a record but is not an input.
+enum class NoticeKind {
+  kLoaded,     // a plugin was loaded (id, version, file, sha256 in `detail`)
+  kDiscarded,  // a result for an unknown or expired request id was dropped
+  kRefused,    // a proposal of an undeclared type, a result for another plugin's id
+  kMalformed,  // a result or proposal that was not a JSON object (request failed)
+  kUnhealthy,  // start_action did not return within the hang timeout
+  kDisabled,   // the plugin hung max_hangs times; no more dispatch to it
+  kLog,        // the plugin logged (level in detail["level"])
+};
+const char* NoticeKindName(NoticeKind k);
+
+struct Notice {
+  NoticeKind kind = NoticeKind::kLog;
+  std::string plugin_id;
+  std::optional<RequestId> request;
+  std::string message;  // human-readable, names the plugin, request and reason
+  nlohmann::json detail = nlohmann::json::object();
+};
+
+// Where the host delivers everything. Implemented by the core.
+// [thread-safe]: every method may be called from any thread — worker threads, the
+// watchdog thread, plugin-owned threads, and the core thread itself (world hooks and
+// Dispatch of world actions call back synchronously) — so an implementation must
+// enqueue, never block on the core thread, and never call back into PluginHost.
+class HostSink {
+ public:
+  virtual ~HostSink() = default;
+  virtual void OnProposal(Proposal p) = 0;
+  virtual void OnCompletion(Completion c) = 0;
+  virtual void OnHostNotice(Notice n) = 0;
+  // The current virtual time, for hrc_host.now_vtime. [thread-safe]
+  virtual VTime NowVtime() const = 0;
+};
+
+struct HostOptions {
+  // Directories scanned for "*.so" (regular files, sorted by name). Default: none.
+  std::vector<std::filesystem::path> plugin_dirs;
+  // Additional single files to load. Default: none.
+  std::vector<std::filesystem::path> plugin_files;
+  // Plugin id → its config section (a JSON object). Default: {} for each.
+  std::map<std::string, nlohmann::json> plugin_config;
+  // Action name, or prefix ending in '.' ("perception."), → plugin id. The longest
+  // match wins. An action no route names goes to the only loaded plugin offering it;
+  // two offering it without a route is a config error. Default: empty.
+  std::map<std::string, std::string> routes;
+  // Worker threads for start_action calls. Default: 4.
+  int workers = 4;
+  // Start calls waiting for a worker; Dispatch past it returns kResourceExhausted.
+  // Default: 1024.
+  size_t queue_limit = 1024;
+  // A start_action call running longer than this (wall clock) is a hang. Default: 2 s.
+  std::chrono::milliseconds hang_timeout{2000};
+  // After this many hangs the plugin is disabled. Default: 3.
+  int max_hangs = 3;
+  // How often the watchdog looks. Default: 50 ms.
+  std::chrono::milliseconds watchdog_period{50};
+  // Expired request ids remembered (to tell "expired" from "unknown"). Default: 4096.
+  size_t expired_memory = 4096;
+};
+
+// What `plugins.list` shows, and the run-start record needs.
+struct PluginInfo {
+  std::string id;
+  std::string version;
+  std::string kind;
+  std::string file;    // absolute path as loaded
+  std::string sha256;  // hex of the file's bytes
+  uint32_t abi_major = 0;
+  uint32_t abi_minor = 0;
+  std::vector<std::string> actions;
+  std::vector<std::string> event_types;
+  std::string description;
+  std::string health;  // "ok" | "unhealthy" | "disabled"
+  int hangs = 0;
+  nlohmann::json ToJson() const;
+};
+
+struct ActionRequest {
+  RequestId id;
+  std::string action;
+  nlohmann::json args = nlohmann::json::object();
+  VTime deadline = kNoTime;
+};
+
+// Checks only, no loading: mode (not writable by group/others), readable ELF file.
+// Exposed for `hrcd --check-config`.
+Status CheckPluginFile(const std::filesystem::path& file);
+// Hex SHA-256 of a file's bytes.
+Result<std::string> FileSha256(const std::filesystem::path& file);
+
+class PluginHost {
+ public:
+  // Loads every plugin (dlopen RTLD_NOW|RTLD_LOCAL), checks each file's mode, the
+  // descriptor's ABI major and kind, duplicate ids, and the routes; creates one instance
+  // of each and starts the workers and the watchdog. Any refusal fails the whole call
+  // with a message naming the file and how to fix it. `*sink` must outlive the host.
+  // [core-thread]
+  static Result<std::unique_ptr<PluginHost>> Create(HostOptions options, HostSink* sink);
+
+  // Fails every pending request (outcome failure, "host shutting down"), cancels them,
+  // joins the workers and the watchdog, destroys instances and dlcloses. [core-thread]
+  ~PluginHost();
+  PluginHost(const PluginHost&) = delete;
+  PluginHost& operator=(const PluginHost&) = delete;
+  PluginHost(PluginHost&&) = delete;
+  PluginHost& operator=(PluginHost&&) = delete;
+
+  // Sends `request` to the plugin its action routes to. Returns an error, and promises
+  // no completion, only for a caller mistake: no plugin offers the action
+  // (kNotFound), the id is pending or was used before (kInvalidArgument), or the start
+  // queue is full (kResourceExhausted). Otherwise exactly one Completion follows via
+  // the sink (immediately, as a failure, if the plugin is disabled).
+  // Non-world plugins are started on a worker; world plugins ("hrc.world/1") are
+  // started synchronously on the calling thread, so that when Dispatch returns the
+  // world has scheduled its answer (the quiescence rule of the world protocol).
+  // [core-thread]
+  Status Dispatch(ActionRequest request);
+
+  // Fails a pending request: a missed virtual deadline (outcome kTimeout) or an
+  // operator abort (kFailure). Emits its Completion with {"error": reason}, calls the
+  // plugin's cancel, and remembers the id as expired. kNotFound if not pending.
+  // [thread-safe]
+  Status FailRequest(RequestId id, Outcome outcome, std::string reason, VTime vtime);
+
+  // FailRequest(kTimeout) for every pending request with deadline <= now, in id order.
+  // Returns how many. [thread-safe]
+  size_t ExpireDeadlines(VTime now);
+  // The earliest deadline among pending requests, or kNoTime. [thread-safe]
+  VTime NextDeadline() const;
+  // Requests dispatched and not yet completed. [thread-safe]
+  size_t pending() const;
+  // Start calls queued or running on workers (world starts are synchronous). The core
+  // is quiescent only when this is 0. [thread-safe]
+  size_t starts_in_flight() const;
+
+  // Which plugin id an action routes to, or kNotFound. [thread-safe]
+  Result<std::string> Route(const std::string& action) const;
+  // All plugins in load order. [thread-safe]
+  std::vector<PluginInfo> List() const;
+
+  // World plugins in load order (ids). [thread-safe]
+  std::vector<std::string> Worlds() const;
+  // World hooks, by plugin id; kNotFound if no such world. [core-thread]
+  Status Deliver(const std::string& world, const nlohmann::json& record);
+  Result<std::optional<VTime>> NextTime(const std::string& world);
+  Status Advance(const std::string& world, VTime t);
+  Status Resume(const std::string& world, VTime last_vtime, const nlohmann::json& own_events);
+
+  class Impl;
+
+ private:
+  explicit PluginHost(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hrc::host

@@ -86,9 +86,10 @@ class EventSink {
   virtual ~EventSink() = default;
 
   // Thread: any backend thread, but calls for one subscription never overlap and come in
-  // strictly increasing seq order. Never blocks: the server queues the event (bounded) and
-  // returns. Returns false once the subscriber is gone (disconnected or dropped for being
-  // slow); the backend should then Unsubscribe it (calling again is harmless).
+  // strictly increasing seq order. Never blocks and never calls back into the Backend: the
+  // server queues the event (bounded) and returns. Returns false once the subscriber is gone
+  // (disconnected, unsubscribed or dropped for being slow); the backend may stop calling it
+  // at once. The server itself calls Backend::Unsubscribe soon after, from a socket thread.
   virtual bool OnEvent(const Event& event) = 0;
 };
 

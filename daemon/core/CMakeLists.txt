@@ -1,0 +1,29 @@
+# daemon/core/ — hrc_core (events, config, the core loop, replay, the rpc Backend)
+# and the hrcd binary.
+set(_core_sources events.cc config.cc)
+set(_core_libs hrc_api nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog
+    OpenSSL::Crypto Threads::Threads)
+set(_core_full FALSE)
+if(TARGET hrc_store AND TARGET hrc_model AND TARGET hrc_host AND TARGET hrc_rpc)
+  set(_core_full TRUE)
+  list(APPEND _core_sources core.cc replay.cc backend.cc)
+  list(APPEND _core_libs hrc_store hrc_model hrc_host hrc_rpc)
+endif()
+
+add_library(hrc_core ${_core_sources})
+hrc_defaults(hrc_core)
+target_include_directories(hrc_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hrc_core PUBLIC ${_core_libs})
+target_compile_definitions(hrc_core PUBLIC HRCD_VERSION="${PROJECT_VERSION}")
+
+hrc_test(core_events_test SOURCES events_test.cc LIBS hrc_core TIMEOUT 60)
+hrc_test(core_config_test SOURCES config_test.cc LIBS hrc_core TIMEOUT 60)
+
+if(_core_full)
+  add_executable(hrcd hrcd.cc)
+  hrc_defaults(hrcd)
+  target_link_libraries(hrcd PRIVATE hrc_core CLI11::CLI11)
+  install(TARGETS hrcd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  target_link_libraries(hrcctl PRIVATE hrc_core)
+  hrc_test(core_replay_test SOURCES replay_test.cc LIBS hrc_core TIMEOUT 120)
+endif()

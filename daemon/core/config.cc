@@ -1,0 +1,422 @@
+// daemon/core/config.cc — parsing and validating hrcd.yaml and cell files.
+// Every error names file:line:field (line from yaml-cpp's mark, 1-based).
+#include "daemon/core/config.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace hrc::core {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string Where(const std::string& file, const YAML::Node& n, const std::string& field) {
+  int line = n.IsDefined() ? n.Mark().line + 1 : 0;
+  return file + ":" + std::to_string(line < 0 ? 0 : line) + ": " + field;
+}
+
+std::string Resolve(const std::string& base_file, const std::string& p) {
+  fs::path path(p);
+  if (path.is_absolute() || base_file.empty()) return fs::absolute(path).lexically_normal();
+  return (fs::path(base_file).parent_path() / path).lexically_normal().string();
+}
+
+Result<std::string> GetString(const std::string& file, const YAML::Node& map,
+                              const std::string& key, const std::string& field) {
+  YAML::Node n = map[key];
+  if (!n.IsDefined()) return InvalidArgument(Where(file, map, field) + ": missing");
+  if (!n.IsScalar()) {
+    return InvalidArgument(Where(file, n.IsDefined() ? n : map, field) +
+                           ": expected a string");
+  }
+  return n.as<std::string>();
+}
+
+Result<uint64_t> GetUint(const std::string& file, const YAML::Node& n, const std::string& field) {
+  if (!n.IsDefined() || !n.IsScalar()) return InvalidArgument(Where(file, n, field) + ": expected an integer");
+  const std::string s = n.as<std::string>();
+  if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 19) {
+    return InvalidArgument(Where(file, n, field) + ": expected a non-negative integer, got '" +
+                           s + "'");
+  }
+  return static_cast<uint64_t>(std::stoull(s));
+}
+
+Result<bool> GetBool(const std::string& file, const YAML::Node& n, const std::string& field) {
+  if (!n.IsScalar()) return InvalidArgument(Where(file, n, field) + ": expected true or false");
+  const std::string s = n.as<std::string>();
+  if (s == "true" || s == "yes" || s == "on") return true;
+  if (s == "false" || s == "no" || s == "off") return false;
+  return InvalidArgument(Where(file, n, field) + ": expected true or false, got '" + s + "'");
+}
+
+Status CheckKeys(const std::string& file, const YAML::Node& map, const std::string& what,
+                 const std::set<std::string>& allowed) {
+  for (const auto& kv : map) {
+    const std::string k = kv.first.as<std::string>();
+    if (!allowed.count(k)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      return InvalidArgument(Where(file, kv.first, what + k) + ": unknown field (known: " +
+                             list + ")");
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+// YAML to JSON: quoted scalars stay strings; plain scalars become null, bool,
+// integer or number when they read as one.
+nlohmann::json YamlToJson(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined:
+      return nullptr;
+    case YAML::NodeType::Sequence: {
+      nlohmann::json a = nlohmann::json::array();
+      for (const auto& e : n) a.push_back(YamlToJson(e));
+      return a;
+    }
+    case YAML::NodeType::Map: {
+      nlohmann::json o = nlohmann::json::object();
+      for (const auto& kv : n) o[kv.first.as<std::string>()] = YamlToJson(kv.second);
+      return o;
+    }
+    case YAML::NodeType::Scalar: {
+      const std::string s = n.as<std::string>();
+      if (n.Tag() == "!") return s;  // quoted
+      if (s == "~" || s == "null") return nullptr;
+      if (s == "true") return true;
+      if (s == "false") return false;
+      if (!s.empty()) {
+        char* end = nullptr;
+        errno = 0;
+        long long v = std::strtoll(s.c_str(), &end, 10);
+        if (*end == '\0' && errno == 0) return static_cast<int64_t>(v);
+        errno = 0;
+        double d = std::strtod(s.c_str(), &end);
+        if (*end == '\0' && errno == 0 && s.find_first_of("0123456789") != std::string::npos &&
+            s.find_first_not_of("0123456789.eE+-") == std::string::npos) {
+          return d;
+        }
+      }
+      return s;
+    }
+  }
+  return nullptr;
+}
+
+std::string DurabilityName(Durability d) {
+  switch (d) {
+    case Durability::kAlways: return "always";
+    case Durability::kBatch: return "batch";
+    case Durability::kNone: return "none";
+  }
+  return "always";
+}
+
+std::optional<std::string> CellConfig::RouteFor(const std::string& action) const {
+  const Route* best = nullptr;
+  size_t best_len = 0;
+  for (const auto& r : routes) {
+    std::string m = r.match;
+    bool prefix = !m.empty() && (m.back() == '.' || m.back() == '*');
+    if (!m.empty() && m.back() == '*') m.pop_back();
+    bool hit = prefix ? action.compare(0, m.size(), m) == 0 : action == m;
+    size_t len = prefix ? m.size() : m.size() + 1;  // exact beats prefix of equal length
+    if (hit && (best == nullptr || len > best_len)) {
+      best = &r;
+      best_len = len;
+    }
+  }
+  if (best == nullptr) return std::nullopt;
+  return best->plugin;
+}
+
+Result<std::string> ReadFile(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return NotFound(path + ": no such file");
+  if (fs::is_directory(path, ec)) return InvalidArgument(path + ": is a directory, not a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return InvalidArgument(path + ": cannot open for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  if (!root.IsMap()) return InvalidArgument(file + ":1: the cell file must be a YAML map");
+  HRC_RETURN_IF_ERROR(
+      CheckKeys(file, root, "", {"name", "model", "actions", "plugins", "world", "seeds"}));
+  CellConfig c;
+  c.file = fs::absolute(file).lexically_normal();
+  c.name = root["name"] ? root["name"].as<std::string>() : fs::path(file).stem().string();
+  auto model = GetString(file, root, "model", "model");
+  if (!model.ok()) {
+    return InvalidArgument(model.status().message() +
+                           " (the path of the task model, relative to the cell file)");
+  }
+  c.model_path = Resolve(c.file, *model);
+  auto text_or = ReadFile(c.model_path);
+  if (!text_or.ok()) {
+    return Status(text_or.status().code(),
+                  Where(file, root["model"], "model") + ": " + text_or.status().message());
+  }
+  c.model_text = std::move(*text_or);
+
+  if (YAML::Node a = root["actions"]) {
+    if (!a.IsMap()) return InvalidArgument(Where(file, a, "actions") + ": expected a map "
+                                           "from action name or prefix to plugin id");
+    for (const auto& kv : a) {
+      std::string m = kv.first.as<std::string>();
+      if (!kv.second.IsScalar()) {
+        return InvalidArgument(Where(file, kv.second, "actions." + m) + ": expected a plugin id");
+      }
+      c.routes.push_back({m, kv.second.as<std::string>()});
+    }
+  }
+  if (YAML::Node p = root["plugins"]) {
+    if (!p.IsMap()) return InvalidArgument(Where(file, p, "plugins") +
+                                           ": expected a map from plugin id to its config");
+    for (const auto& kv : p) {
+      std::string id = kv.first.as<std::string>();
+      nlohmann::json section = YamlToJson(kv.second);
+      if (section.is_null()) section = nlohmann::json::object();
+      if (!section.is_object()) {
+        return InvalidArgument(Where(file, kv.second, "plugins." + id) +
+                               ": a plugin's section must be a map");
+      }
+      section["cell_dir"] = fs::path(c.file).parent_path().string();
+      c.plugin_config[id] = std::move(section);
+    }
+  }
+  if (YAML::Node w = root["world"]) {
+    if (!w.IsScalar()) return InvalidArgument(Where(file, w, "world") + ": expected a plugin id");
+    c.world_plugin = w.as<std::string>();
+  }
+  c.seeds["world"] = 1;
+  if (YAML::Node s = root["seeds"]) {
+    if (!s.IsMap()) return InvalidArgument(Where(file, s, "seeds") + ": expected a map name: int");
+    c.seeds.clear();
+    for (const auto& kv : s) {
+      std::string k = kv.first.as<std::string>();
+      auto v = GetUint(file, kv.second, "seeds." + k);
+      if (!v.ok()) return v.status();
+      c.seeds[k] = *v;
+    }
+  }
+  return c;
+}
+
+Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  DaemonConfig d;
+  d.file = file.empty() ? "" : fs::absolute(file).lexically_normal().string();
+  if (root.IsNull()) return d;
+  if (!root.IsMap()) return InvalidArgument(file + ":1: hrcd config must be a YAML map");
+  HRC_RETURN_IF_ERROR(CheckKeys(file, root, "",
+                                {"data_dir", "socket", "control_uids", "durability", "snapshot",
+                                 "queue", "plugin_dirs", "watchdog", "log_level", "cell",
+                                 "realtime"}));
+  if (root["data_dir"]) {
+    auto v = GetString(file, root, "data_dir", "data_dir");
+    if (!v.ok()) return v.status();
+    d.data_dir = Resolve(d.file, *v);
+  }
+  if (YAML::Node s = root["socket"]) {
+    if (!s.IsMap()) return InvalidArgument(Where(file, s, "socket") + ": expected {path, mode}");
+    HRC_RETURN_IF_ERROR(CheckKeys(file, s, "socket.", {"path", "mode"}));
+    if (s["path"]) {
+      auto v = GetString(file, s, "path", "socket.path");
+      if (!v.ok()) return v.status();
+      d.socket_path = Resolve(d.file, *v);
+    }
+    if (s["mode"]) {
+      std::string m = s["mode"].as<std::string>();
+      if (m.empty() || m.size() > 4 || m.find_first_not_of("01234567") != std::string::npos) {
+        return InvalidArgument(Where(file, s["mode"], "socket.mode") +
+                               ": expected an octal mode like 0660, got '" + m + "'");
+      }
+      d.socket_mode = static_cast<uint32_t>(std::stoul(m, nullptr, 8));
+    }
+  }
+  if (YAML::Node u = root["control_uids"]) {
+    if (!u.IsSequence()) return InvalidArgument(Where(file, u, "control_uids") +
+                                                ": expected a list of uids");
+    for (size_t i = 0; i < u.size(); ++i) {
+      auto v = GetUint(file, u[i], "control_uids[" + std::to_string(i) + "]");
+      if (!v.ok()) return v.status();
+      d.control_uids.push_back(static_cast<uint32_t>(*v));
+    }
+  }
+  if (root["durability"]) {
+    std::string v = root["durability"].as<std::string>();
+    if (v == "always") d.durability = Durability::kAlways;
+    else if (v == "batch") d.durability = Durability::kBatch;
+    else if (v == "none") d.durability = Durability::kNone;
+    else return InvalidArgument(Where(file, root["durability"], "durability") +
+                                ": expected always, batch or none, got '" + v + "'");
+  }
+  if (YAML::Node s = root["snapshot"]) {
+    if (!s.IsMap()) return InvalidArgument(Where(file, s, "snapshot") +
+                                           ": expected {every_events, every_seconds}");
+    HRC_RETURN_IF_ERROR(CheckKeys(file, s, "snapshot.", {"every_events", "every_seconds"}));
+    if (s["every_events"]) {
+      auto v = GetUint(file, s["every_events"], "snapshot.every_events");
+      if (!v.ok()) return v.status();
+      d.snapshot_every_events = *v;
+    }
+    if (s["every_seconds"]) {
+      auto v = GetUint(file, s["every_seconds"], "snapshot.every_seconds");
+      if (!v.ok()) return v.status();
+      d.snapshot_every_seconds = *v;
+    }
+  }
+  if (YAML::Node q = root["queue"]) {
+    if (!q.IsMap()) return InvalidArgument(Where(file, q, "queue") +
+                                           ": expected {bound, propose_deadline_ms}");
+    HRC_RETURN_IF_ERROR(CheckKeys(file, q, "queue.", {"bound", "propose_deadline_ms"}));
+    if (q["bound"]) {
+      auto v = GetUint(file, q["bound"], "queue.bound");
+      if (!v.ok()) return v.status();
+      if (*v == 0) return InvalidArgument(Where(file, q["bound"], "queue.bound") + ": must be > 0");
+      d.queue_bound = *v;
+    }
+    if (q["propose_deadline_ms"]) {
+      auto v = GetUint(file, q["propose_deadline_ms"], "queue.propose_deadline_ms");
+      if (!v.ok()) return v.status();
+      d.propose_deadline_ms = *v;
+    }
+  }
+  if (YAML::Node p = root["plugin_dirs"]) {
+    if (!p.IsSequence()) return InvalidArgument(Where(file, p, "plugin_dirs") +
+                                                ": expected a list of directories");
+    d.plugin_dirs.clear();
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (!p[i].IsScalar()) return InvalidArgument(
+          Where(file, p[i], "plugin_dirs[" + std::to_string(i) + "]") + ": expected a path");
+      d.plugin_dirs.push_back(Resolve(d.file, p[i].as<std::string>()));
+    }
+  }
+  if (YAML::Node w = root["watchdog"]) {
+    if (!w.IsMap()) return InvalidArgument(Where(file, w, "watchdog") +
+                                           ": expected {hang_ms, max_hangs}");
+    HRC_RETURN_IF_ERROR(CheckKeys(file, w, "watchdog.", {"hang_ms", "max_hangs"}));
+    if (w["hang_ms"]) {
+      auto v = GetUint(file, w["hang_ms"], "watchdog.hang_ms");
+      if (!v.ok()) return v.status();
+      d.watchdog_hang_ms = *v;
+    }
+    if (w["max_hangs"]) {
+      auto v = GetUint(file, w["max_hangs"], "watchdog.max_hangs");
+      if (!v.ok()) return v.status();
+      d.watchdog_max_hangs = static_cast<uint32_t>(*v);
+    }
+  }
+  if (root["log_level"]) {
+    std::string v = root["log_level"].as<std::string>();
+    static const std::set<std::string> kLevels = {"trace", "debug", "info", "warn", "error"};
+    if (!kLevels.count(v)) return InvalidArgument(Where(file, root["log_level"], "log_level") +
+                                                  ": expected trace|debug|info|warn|error");
+    d.log_level = v;
+  }
+  if (root["cell"]) {
+    auto v = GetString(file, root, "cell", "cell");
+    if (!v.ok()) return v.status();
+    d.cell_file = Resolve(d.file, *v);
+  }
+  if (root["realtime"]) {
+    auto v = GetBool(file, root["realtime"], "realtime");
+    if (!v.ok()) return v.status();
+    d.realtime = *v;
+  }
+  return d;
+}
+
+Result<std::string> LocateConfig(const Overrides& o) {
+  if (o.config_file) return *o.config_file;
+  std::vector<std::string> tried;
+  if (const char* env = std::getenv("HRCD_CONFIG"); env != nullptr && *env != '\0') {
+    return std::string(env);
+  }
+  for (const char* p : {"/etc/hrcd/hrcd.yaml", "config/hrcd.yaml"}) {
+    std::error_code ec;
+    if (fs::exists(p, ec)) return fs::absolute(p).string();
+    tried.emplace_back(p);
+  }
+  return NotFound("no config file: give --config FILE or set HRCD_CONFIG (looked at "
+                  "/etc/hrcd/hrcd.yaml and ./config/hrcd.yaml)");
+}
+
+Result<DaemonConfig> LoadConfig(const Overrides& o) {
+  auto path = LocateConfig(o);
+  if (!path.ok()) return path.status();
+  auto text = ReadFile(*path);
+  if (!text.ok()) return text.status().Prefixed("reading the hrcd config");
+  auto d = ParseDaemonConfig(*text, *path);
+  if (!d.ok()) return d.status();
+  if (o.data_dir) d->data_dir = fs::absolute(*o.data_dir).lexically_normal();
+  if (o.socket_path) d->socket_path = fs::absolute(*o.socket_path).lexically_normal();
+  if (o.cell_file) d->cell_file = fs::absolute(*o.cell_file).lexically_normal();
+  if (o.realtime) d->realtime = *o.realtime;
+  if (o.log_level) d->log_level = *o.log_level;
+  if (!o.plugin_dirs.empty()) {
+    d->plugin_dirs.clear();
+    for (const auto& p : o.plugin_dirs) d->plugin_dirs.push_back(fs::absolute(p).lexically_normal());
+  }
+  if (d->socket_path.empty()) d->socket_path = (fs::path(d->data_dir) / "hrcd.sock").string();
+  if (d->cell_file.empty()) {
+    return InvalidArgument(*path + ": cell: missing; name the cell file (e.g. "
+                           "cell: cells/table_script.yaml) or pass --cell FILE");
+  }
+  auto cell_text = ReadFile(d->cell_file);
+  if (!cell_text.ok()) return cell_text.status().Prefixed(*path + ": cell");
+  auto cell = ParseCellConfig(*cell_text, d->cell_file);
+  if (!cell.ok()) return cell.status();
+  d->cell = std::move(*cell);
+  return d;
+}
+
+nlohmann::json DaemonConfig::ToJson() const {
+  nlohmann::json j;
+  j["file"] = file;
+  j["data_dir"] = data_dir;
+  j["socket"] = {{"path", socket_path}, {"mode", socket_mode}};
+  j["control_uids"] = control_uids;
+  j["durability"] = DurabilityName(durability);
+  j["snapshot"] = {{"every_events", snapshot_every_events},
+                   {"every_seconds", snapshot_every_seconds}};
+  j["queue"] = {{"bound", queue_bound}, {"propose_deadline_ms", propose_deadline_ms}};
+  j["plugin_dirs"] = plugin_dirs;
+  j["watchdog"] = {{"hang_ms", watchdog_hang_ms}, {"max_hangs", watchdog_max_hangs}};
+  j["log_level"] = log_level;
+  j["realtime"] = realtime;
+  nlohmann::json routes = nlohmann::json::array();
+  for (const auto& r : cell.routes) routes.push_back({{"match", r.match}, {"plugin", r.plugin}});
+  j["cell"] = {{"file", cell.file},        {"name", cell.name},
+               {"model_path", cell.model_path}, {"actions", routes},
+               {"plugins", cell.plugin_config}, {"world", cell.world_plugin},
+               {"seeds", cell.seeds}};
+  return j;
+}
+
+}  // namespace hrc::core

@@ -1,0 +1,113 @@
+// daemon/core/config.h — hrcd.yaml and the cell file, parsed and validated.
+//
+// The daemon reads two YAML files: the daemon config (where the data lives, the
+// socket, durability, limits, plugin directories) and the cell file it names
+// (the task model, which plugin answers which action, each plugin's config
+// section, the world plugin, the seeds). Every field's default is written where
+// it is declared. Errors name file:line:field and say how to fix it.
+// The whole config in effect is written as JSON into the run-start record
+// (docs/events.md), so replay never reads today's files.
+//
+// Thread: plain values; parse on any thread, then treat as immutable.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hrc/status.hpp"
+
+namespace hrc::core {
+
+// One action-routing rule of the cell: an action name, or a prefix ending in
+// '.' or '*' ("perception." and "perception.*" both match "perception.track_hands"),
+// answered by the plugin with id `plugin`. The longest matching rule wins.
+struct Route {
+  std::string match;   // exact name, or prefix ending in '.' / '*'
+  std::string plugin;  // plugin id (descriptor id), e.g. "sim.script"
+};
+
+struct CellConfig {
+  std::string file;        // absolute path of the cell file
+  std::string name;        // Default: the file's stem
+  std::string model_path;  // absolute; required (`model:` relative to the cell file)
+  std::string model_text;  // the model file's bytes, read at load time
+  std::vector<Route> routes;  // `actions:`; Default: none (every action unrouted)
+  // `plugins:` plugin id -> its config section (any YAML, as JSON). Each section
+  // gets "cell_dir" (the cell file's directory) added, so a plugin resolves
+  // relative paths in it. Default: empty.
+  std::map<std::string, nlohmann::json> plugin_config;
+  // `world:` id of the hrc.world/1 plugin that owns virtual time. Default: ""
+  // (no world: virtual time follows the wall clock).
+  std::string world_plugin;
+  // `seeds:` name -> seed, recorded in the run start. Default: {"world": 1}.
+  std::map<std::string, uint64_t> seeds;
+
+  // The plugin id routed for `action`, or nullopt.
+  std::optional<std::string> RouteFor(const std::string& action) const;
+};
+
+enum class Durability { kAlways, kBatch, kNone };
+std::string DurabilityName(Durability d);
+
+struct DaemonConfig {
+  std::string file;  // absolute path of hrcd.yaml ("" when built from defaults)
+  std::string data_dir = "/var/lib/hrcd";  // `data_dir`. Default: /var/lib/hrcd
+  std::string socket_path;                 // `socket.path`. Default: <data_dir>/hrcd.sock
+  uint32_t socket_mode = 0660;             // `socket.mode` (octal string or int). Default: 0660
+  // `control_uids`: uids allowed to call control methods. Default: empty, which
+  // means only the daemon's own uid (and root).
+  std::vector<uint32_t> control_uids;
+  Durability durability = Durability::kAlways;  // `durability`: always|batch|none. Default: always
+  uint64_t snapshot_every_events = 1000;   // `snapshot.every_events`. Default: 1000 (0 = never)
+  uint64_t snapshot_every_seconds = 60;    // `snapshot.every_seconds`. Default: 60 (0 = never)
+  uint64_t queue_bound = 4096;             // `queue.bound`: max queued proposals. Default: 4096
+  uint64_t propose_deadline_ms = 2000;     // `queue.propose_deadline_ms`. Default: 2000
+  // `plugin_dirs`: directories searched for plugin .so files, relative to this
+  // file. Default: ["/usr/lib/hrcd/plugins"].
+  std::vector<std::string> plugin_dirs = {"/usr/lib/hrcd/plugins"};
+  uint64_t watchdog_hang_ms = 5000;  // `watchdog.hang_ms`. Default: 5000
+  uint32_t watchdog_max_hangs = 3;   // `watchdog.max_hangs`: then stop dispatching. Default: 3
+  std::string log_level = "info";    // `log_level`: trace|debug|info|warn|error. Default: info
+  std::string cell_file;             // `cell`: the cell file, relative to this file. Required
+  // `realtime`: virtual time follows the wall clock (demonstrations). Default: false
+  // (a world plugin's virtual time runs as fast as the cell can go).
+  bool realtime = false;
+
+  CellConfig cell;  // parsed from cell_file
+
+  // The whole config in effect, for the run-start record. Canonical (key-sorted).
+  nlohmann::json ToJson() const;
+};
+
+// Command-line overrides, applied after the file is read.
+struct Overrides {
+  std::optional<std::string> config_file;  // --config
+  std::optional<std::string> data_dir;     // --data-dir
+  std::optional<std::string> socket_path;  // --socket
+  std::optional<std::string> cell_file;    // --cell
+  std::optional<bool> realtime;            // --realtime
+  std::optional<std::string> log_level;    // --log-level
+  std::vector<std::string> plugin_dirs;    // --plugin-dir (repeatable): replaces plugin_dirs
+};
+
+// Finds the config file: --config, else $HRCD_CONFIG, else /etc/hrcd/hrcd.yaml,
+// else ./config/hrcd.yaml. NotFound names every place it looked.
+Result<std::string> LocateConfig(const Overrides& o);
+
+// Parses hrcd.yaml text (`file` names it in errors and anchors relative paths).
+Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::string& file);
+// Parses a cell file's text and reads the model file it names.
+Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& file);
+
+// LocateConfig + read + parse + overrides + parse the cell. Does not load the model.
+Result<DaemonConfig> LoadConfig(const Overrides& o);
+
+// Reads a whole file; NotFound / InvalidArgument name the path.
+Result<std::string> ReadFile(const std::string& path);
+
+}  // namespace hrc::core

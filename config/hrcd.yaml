@@ -15,8 +15,7 @@ queue:
   bound: 4096                     # Default: 4096
   propose_deadline_ms: 2000       # Default: 2000
 plugin_dirs:                      # Default: [/usr/lib/hrcd/plugins]
-  - ../build/plugins/speech
-  - ../build/sim/script
+  - ../build/hrc-plugins          # where in-tree plugins are built (api/CMakeLists.txt)
 watchdog:
   hang_ms: 5000                   # Default: 5000
   max_hangs: 3                    # Default: 3

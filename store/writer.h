@@ -1,0 +1,100 @@
+// store/writer.h — the single writer thread with group commit.
+//
+// Append (any thread) frames records into a pending buffer under mu_ and
+// returns at once; the writer thread takes everything pending, writes it with
+// one pwrite per segment touched, then (kAlways) one fdatasync, and moves the
+// durable watermark. Appends that arrive during that fdatasync form the next
+// group. A write or sync error after bytes were written fails the store for
+// good (kDataLoss); ENOSPC while creating a segment (nothing written) makes it
+// read-only (kResourceExhausted).
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "store/file_system.h"
+#include "store/segment.h"
+#include "store/store.h"
+
+namespace hrc::store {
+
+struct WriterStart {
+  LogId log_id;
+  std::vector<uint64_t> segments;     // first seqs, ascending (may be empty)
+  std::unique_ptr<File> tail;         // last segment opened read-write (null if none)
+  uint64_t tail_offset = 0;
+  uint64_t tail_capacity = 0;
+  uint64_t last_seq = 0;
+  uint32_t last_chain = 0;
+  Health health;                      // kReadOnly if the first segment could not be created
+};
+
+class Writer {
+ public:
+  // Starts the writer thread. `fs` must outlive the Writer.
+  Writer(FileSystem* fs, std::string wal_dir, const Options& options, WriterStart start);
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+  Writer(Writer&&) = delete;
+  Writer& operator=(Writer&&) = delete;
+  // Writes and syncs what is pending, then joins the thread.
+  ~Writer();
+
+  Result<uint64_t> Append(std::span<const Event> batch);  // [thread-safe]
+  Status WaitDurable(uint64_t seq, std::optional<std::chrono::milliseconds> timeout);  // [thread-safe]
+  uint64_t durable_seq() const;  // [thread-safe]
+  uint64_t last_seq() const;     // [thread-safe]
+  Health health() const;         // [thread-safe]
+  std::vector<uint64_t> segments() const;  // [thread-safe] first seqs of the segments
+  // Average events per sync so far (benchmarks). [thread-safe]
+  uint64_t syncs() const;
+  uint64_t synced_events() const;
+
+ private:
+  struct Chunk {
+    bool roll = false;       // create a new segment before writing
+    SegmentHeader header;    // when roll
+    uint64_t capacity = 0;   // when roll
+    uint64_t offset = 0;     // in its segment
+    std::string bytes;
+    uint64_t first_seq = 0, last_seq = 0;
+  };
+  void Run();
+  void Fail(Status s);  // REQUIRES mu_ held
+
+  FileSystem* const fs_;
+  const std::string wal_dir_;
+  const Options options_;
+  const LogId log_id_;
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;     // writer waits for chunks / stop
+  std::condition_variable durable_cv_;  // WaitDurable waits for durable_
+  std::condition_variable space_cv_;    // Append waits for pending_bytes_ to drop
+  std::deque<Chunk> chunks_;            // GUARDED_BY(mu_)
+  uint64_t pending_bytes_ = 0;          // GUARDED_BY(mu_)
+  uint64_t tail_offset_ = 0;            // GUARDED_BY(mu_) end of framed data in the last segment
+  uint64_t tail_capacity_ = 0;          // GUARDED_BY(mu_)
+  uint64_t last_seq_ = 0;               // GUARDED_BY(mu_)
+  uint32_t chain_ = 0;                  // GUARDED_BY(mu_)
+  uint64_t durable_ = 0;                // GUARDED_BY(mu_)
+  uint64_t synced_ = 0;                 // GUARDED_BY(mu_) covered by an fdatasync (hint field)
+  Health health_;                       // GUARDED_BY(mu_)
+  std::vector<uint64_t> segments_;      // GUARDED_BY(mu_)
+  bool stop_ = false;                   // GUARDED_BY(mu_)
+  bool writer_idle_ = false;            // GUARDED_BY(mu_)
+  uint64_t syncs_ = 0, synced_events_ = 0;  // GUARDED_BY(mu_)
+
+  std::unique_ptr<File> file_;  // only the writer thread touches it after start
+  std::thread thread_;
+};
+
+}  // namespace hrc::store

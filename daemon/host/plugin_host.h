@@ -170,8 +170,10 @@ class PluginHost {
   // [core-thread]
   static Result<std::unique_ptr<PluginHost>> Create(HostOptions options, HostSink* sink);
 
-  // Fails every pending request (outcome failure, "host shutting down"), cancels them,
-  // joins the workers and the watchdog, destroys instances and dlcloses. [core-thread]
+  // Drops queued starts, cancels every pending request WITHOUT a completion (a restart
+  // re-issues or fails in-flight actions by the model's rules), refuses later plugin
+  // calls with HRC_E_UNAVAILABLE, joins the workers and the watchdog, destroys the
+  // instances and dlcloses. A start_action that never returns blocks this. [core-thread]
   ~PluginHost();
   PluginHost(const PluginHost&) = delete;
   PluginHost& operator=(const PluginHost&) = delete;

@@ -1,0 +1,319 @@
+// hrc/plugin.hpp — header-only C++ SDK over the C plugin ABI (hrc/plugin.h).
+//
+// A plugin author derives from hrc::sdk::Plugin, overrides StartAction (and the world
+// hooks for kind "hrc.world/1"), and writes one HRC_PLUGIN(...) line. The macro
+// generates the exported C entry `hrc_plugin_entry`, a static descriptor, and
+// trampolines that catch every exception at the line: an exception from StartAction
+// becomes a failure completion {"error": "<what()>"}, one from any other hook is logged
+// and swallowed. No C++ object, exception or STL type crosses the line.
+//
+//   class Echo final : public hrc::sdk::Plugin {
+//    public:
+//     using Plugin::Plugin;
+//     void StartAction(const hrc::sdk::Request& r) override {
+//       host().Complete(r.id, HRC_OUTCOME_OK, r.args, host().Now());
+//     }
+//   };
+//   inline constexpr const char* kEchoActions[] = {"echo.say", nullptr};
+//   HRC_PLUGIN(Echo, "example.echo", "0.1.0", HRC_KIND_SPEECH, nullptr, kEchoActions,
+//              "answers every request with its arguments")
+//
+// Build it with hrc_add_plugin() (the CMake package), which applies the version script
+// that exports only hrc_plugin_entry. Rules and walkthrough: docs/plugins.md.
+// C++17, std only.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <exception>
+#include <new>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "hrc/plugin.h"
+
+namespace hrc::sdk {
+
+// A typed view of the host services. Cheap to copy; valid while the instance lives.
+// Every method is [any-thread] (see hrc/plugin.h).
+class Host {
+ public:
+  explicit Host(const hrc_host* h) : h_(h) {}
+  Host(const Host&) = default;
+  Host& operator=(const Host&) = default;
+
+  hrc_status Propose(const char* event_type, std::string_view json, hrc_vtime vtime) const {
+    return h_->propose(h_->ctx, event_type, json.data(), json.size(), vtime);
+  }
+  hrc_status Complete(hrc_request_id id, hrc_outcome outcome, std::string_view json,
+                      hrc_vtime vtime) const {
+    return h_->complete(h_->ctx, id, outcome, json.data(), json.size(), vtime);
+  }
+  // Convenience: a failure completion {"error": message}.
+  hrc_status Fail(hrc_request_id id, std::string_view message, hrc_vtime vtime) const {
+    std::string json = "{\"error\":" + JsonString(message) + "}";
+    return Complete(id, HRC_OUTCOME_FAILURE, json, vtime);
+  }
+  void Log(hrc_log_level level, std::string_view msg) const {
+    h_->log(h_->ctx, level, msg.data(), msg.size());
+  }
+  // This plugin's config section, a JSON object ("{}" when none).
+  std::string_view Config() const {
+    size_t len = 0;
+    const char* p = h_->config(h_->ctx, &len);
+    return std::string_view(p, len);
+  }
+  hrc_vtime Now() const { return h_->now_vtime(h_->ctx); }
+  bool IsCancelled(hrc_request_id id) const { return h_->is_cancelled(h_->ctx, id) != 0; }
+  const hrc_host* raw() const { return h_; }
+
+  // `s` as a JSON string literal, quotes included (UTF-8 passes through; control
+  // characters, '"' and '\\' are escaped).
+  static std::string JsonString(std::string_view s) {
+    std::string out;
+    out.reserve(s.size() + 2);
+    out.push_back('"');
+    for (char c : s) {
+      switch (c) {
+        case '"': out += "\\\""; break;
+        case '\\': out += "\\\\"; break;
+        case '\n': out += "\\n"; break;
+        case '\r': out += "\\r"; break;
+        case '\t': out += "\\t"; break;
+        default:
+          if (static_cast<unsigned char>(c) < 0x20) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
+            out += buf;
+          } else {
+            out.push_back(c);
+          }
+      }
+    }
+    out.push_back('"');
+    return out;
+  }
+
+ private:
+  const hrc_host* h_;  // not owned; outlives the instance
+};
+
+// One action request, borrowed for the duration of StartAction: copy what you keep.
+struct Request {
+  hrc_request_id id;
+  std::string_view action;
+  std::string_view args;  // JSON object
+  hrc_vtime deadline;     // HRC_VTIME_NONE = none
+};
+
+// Base class of every SDK plugin. One instance per load. Not copyable or movable: the
+// C vtable points at it.
+class Plugin {
+ public:
+  explicit Plugin(const hrc_host* host) : host_(host) {}
+  virtual ~Plugin() = default;  // [core-thread]; join your own threads here
+  Plugin(const Plugin&) = delete;
+  Plugin& operator=(const Plugin&) = delete;
+  Plugin(Plugin&&) = delete;
+  Plugin& operator=(Plugin&&) = delete;
+
+  // [thread-safe] Begin the action; return at once. Complete now or later, from any
+  // thread, with host().Complete / host().Fail. Throwing is a failure completion.
+  virtual void StartAction(const Request& request) = 0;
+  // [thread-safe] Stop working on `id` (deadline passed, abort). Default: nothing.
+  virtual void Cancel(hrc_request_id id) { (void)id; }
+
+  // World hooks, "hrc.world/1" only; all [core-thread]. See hrc_world in hrc/plugin.h.
+  virtual void Deliver(std::string_view record_json) { (void)record_json; }
+  virtual std::optional<hrc_vtime> NextTime() { return std::nullopt; }
+  virtual void Advance(hrc_vtime t) { (void)t; }
+  virtual void Resume(hrc_vtime last_vtime, std::string_view own_events_json) {
+    (void)last_vtime;
+    (void)own_events_json;
+  }
+
+  const Host& host() const { return host_; }
+
+ private:
+  Host host_;
+};
+
+namespace detail {
+
+inline void LogException(const Plugin* p, const char* where) noexcept {
+  try {
+    throw;
+  } catch (const std::exception& e) {
+    try {
+      std::string m = std::string("exception in ") + where + ": " + e.what();
+      p->host().Log(HRC_LOG_ERROR, m);
+    } catch (...) {
+    }
+  } catch (...) {
+    p->host().Log(HRC_LOG_ERROR, "non-standard exception");
+  }
+}
+
+// The C instance plus the C++ object behind it.
+template <typename T>
+struct Instance {
+  hrc_plugin c;
+  hrc_world world;
+  T* object;
+};
+
+template <typename T>
+T* Self(const hrc_plugin* p) {
+  return static_cast<Instance<T>*>(p->plugin_data)->object;
+}
+
+template <typename T>
+hrc_status StartAction(const hrc_plugin* p, hrc_request_id id, const char* action,
+                       const char* args, size_t len, hrc_vtime deadline) {
+  T* self = Self<T>(p);
+  try {
+    Request r{id, std::string_view(action ? action : ""),
+              len ? std::string_view(args, len) : std::string_view("{}"), deadline};
+    self->StartAction(r);
+    return HRC_OK;
+  } catch (const std::exception& e) {
+    try {
+      self->host().Fail(id, std::string("exception: ") + e.what(), self->host().Now());
+      return HRC_OK;  // answered with a failure completion
+    } catch (...) {
+      return HRC_E_INTERNAL;
+    }
+  } catch (...) {
+    try {
+      self->host().Fail(id, "exception: non-standard exception", self->host().Now());
+      return HRC_OK;
+    } catch (...) {
+      return HRC_E_INTERNAL;
+    }
+  }
+}
+
+template <typename T>
+void Cancel(const hrc_plugin* p, hrc_request_id id) {
+  try {
+    Self<T>(p)->Cancel(id);
+  } catch (...) {
+    LogException(Self<T>(p), "Cancel");
+  }
+}
+
+template <typename T>
+void Deliver(const hrc_plugin* p, const char* json, size_t len) {
+  try {
+    Self<T>(p)->Deliver(std::string_view(json, len));
+  } catch (...) {
+    LogException(Self<T>(p), "Deliver");
+  }
+}
+
+template <typename T>
+int NextTime(const hrc_plugin* p, hrc_vtime* t) {
+  try {
+    std::optional<hrc_vtime> n = Self<T>(p)->NextTime();
+    if (!n) return 0;
+    *t = *n;
+    return 1;
+  } catch (...) {
+    LogException(Self<T>(p), "NextTime");
+    return 0;
+  }
+}
+
+template <typename T>
+void Advance(const hrc_plugin* p, hrc_vtime t) {
+  try {
+    Self<T>(p)->Advance(t);
+  } catch (...) {
+    LogException(Self<T>(p), "Advance");
+  }
+}
+
+template <typename T>
+void Resume(const hrc_plugin* p, hrc_vtime last, const char* json, size_t len) {
+  try {
+    Self<T>(p)->Resume(last, std::string_view(json, len));
+  } catch (...) {
+    LogException(Self<T>(p), "Resume");
+  }
+}
+
+template <typename T>
+void Destroy(const hrc_plugin* p) {
+  auto* inst = static_cast<Instance<T>*>(p->plugin_data);
+  try {
+    delete inst->object;
+  } catch (...) {
+  }
+  delete inst;
+}
+
+template <typename T>
+const hrc_plugin* Create(const hrc_host* host, bool is_world) {
+  Instance<T>* inst = nullptr;
+  try {
+    inst = new Instance<T>{};
+    inst->object = new T(host);
+  } catch (const std::exception& e) {
+    try {
+      std::string m = std::string("plugin constructor failed: ") + e.what();
+      host->log(host->ctx, HRC_LOG_ERROR, m.data(), m.size());
+    } catch (...) {
+    }
+    delete inst;
+    return nullptr;
+  } catch (...) {
+    static const char kMsg[] = "plugin constructor failed: non-standard exception";
+    host->log(host->ctx, HRC_LOG_ERROR, kMsg, sizeof kMsg - 1);
+    delete inst;
+    return nullptr;
+  }
+  inst->world.size = sizeof(hrc_world);
+  inst->world.deliver = &Deliver<T>;
+  inst->world.next_time = &NextTime<T>;
+  inst->world.advance = &Advance<T>;
+  inst->world.resume = &Resume<T>;
+  inst->c.size = sizeof(hrc_plugin);
+  inst->c.plugin_data = inst;
+  inst->c.start_action = &StartAction<T>;
+  inst->c.cancel = &Cancel<T>;
+  inst->c.destroy = &Destroy<T>;
+  inst->c.world = is_world ? &inst->world : nullptr;
+  return &inst->c;
+}
+
+constexpr bool StrEq(const char* a, const char* b) {
+  while (*a && *a == *b) {
+    ++a;
+    ++b;
+  }
+  return *a == *b;
+}
+
+}  // namespace detail
+}  // namespace hrc::sdk
+
+// HRC_PLUGIN(Class, id, version, kind, event_types, actions, description)
+//   Class        derives from hrc::sdk::Plugin, constructible from (const hrc_host*)
+//   id, version  string literals
+//   kind         one of HRC_KIND_*
+//   event_types  NULL-terminated `const char* const[]` or nullptr
+//   actions      NULL-terminated `const char* const[]` or nullptr
+//   description  string literal
+// Use once per library, at namespace scope.
+#define HRC_PLUGIN(Class, id, version, kind, event_types, actions, description)           \
+  static const hrc_plugin* hrc_sdk_create_(const hrc_host* host) {                         \
+    return ::hrc::sdk::detail::Create<Class>(host,                                        \
+                                             ::hrc::sdk::detail::StrEq(kind, HRC_KIND_WORLD)); \
+  }                                                                                       \
+  extern "C" HRC_PLUGIN_EXPORT const hrc_plugin_descriptor* hrc_plugin_entry(void) {      \
+    static const hrc_plugin_descriptor d = {                                              \
+        sizeof(hrc_plugin_descriptor), HRC_ABI_MAJOR, HRC_ABI_MINOR, id, version, kind,   \
+        event_types, actions, description, &hrc_sdk_create_};                             \
+    return &d;                                                                            \
+  }

@@ -1,0 +1,102 @@
+// daemon/host/abi_headers_cxx_test.cc — hrc/plugin.h and the SDK hrc/plugin.hpp compile
+// as C++17 and C++20 (built once per standard), and the SDK's generated entry and
+// trampolines behave: descriptor fields, completions, exceptions turned into failure
+// completions, world hooks only for "hrc.world/1", JSON string escaping.
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hrc/plugin.h"
+#include "hrc/plugin.hpp"
+
+namespace {
+
+struct Seen {
+  hrc_request_id id;
+  hrc_outcome outcome;
+  std::string json;
+};
+std::vector<Seen> g_seen;
+std::vector<std::string> g_logs;
+
+hrc_status Complete(void*, hrc_request_id id, hrc_outcome o, const char* j, size_t n, hrc_vtime) {
+  g_seen.push_back({id, o, std::string(j, n)});
+  return HRC_OK;
+}
+void Log(void*, hrc_log_level, const char* m, size_t n) { g_logs.emplace_back(m, n); }
+hrc_vtime Now(void*) { return 5; }
+const char* Config(void*, size_t* n) {
+  *n = 2;
+  return "{}";
+}
+
+hrc_host FakeHost() {
+  hrc_host h{};
+  h.size = sizeof h;
+  h.complete = &Complete;
+  h.log = &Log;
+  h.now_vtime = &Now;
+  h.config = &Config;
+  return h;
+}
+
+class Sdk final : public hrc::sdk::Plugin {
+ public:
+  using Plugin::Plugin;
+  void StartAction(const hrc::sdk::Request& r) override {
+    if (r.action == "sdk.throw") throw std::runtime_error("boom");
+    if (r.action == "sdk.throw_int") throw 7;
+    host().Complete(r.id, HRC_OUTCOME_OK, r.args, host().Now());
+  }
+};
+
+constexpr const char* kActions[] = {"sdk.echo", "sdk.throw", "sdk.throw_int", nullptr};
+
+}  // namespace
+
+HRC_PLUGIN(Sdk, "test.sdk", "2.0.1", HRC_KIND_ALLOCATION, nullptr, kActions, "sdk test")
+
+namespace {
+
+TEST(AbiHeaders, DescriptorFromMacro) {
+  const hrc_plugin_descriptor* d = hrc_plugin_entry();
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d, hrc_plugin_entry());
+  EXPECT_EQ(d->size, sizeof(hrc_plugin_descriptor));
+  EXPECT_EQ(d->abi_major, 1u);
+  EXPECT_EQ(d->abi_minor, static_cast<uint32_t>(HRC_ABI_MINOR));
+  EXPECT_STREQ(d->id, "test.sdk");
+  EXPECT_STREQ(d->version, "2.0.1");
+  EXPECT_STREQ(d->kind, "hrc.allocation/1");
+  EXPECT_EQ(d->event_types, nullptr);
+  EXPECT_STREQ(d->actions[1], "sdk.throw");
+}
+
+TEST(AbiHeaders, TrampolinesCompleteAndCatch) {
+  g_seen.clear();
+  hrc_host h = FakeHost();
+  const hrc_plugin* p = hrc_plugin_entry()->create(&h);
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(p->world, nullptr);  // not a world plugin
+  EXPECT_EQ(p->start_action(p, {1, 0, 0}, "sdk.echo", "{\"a\":1}", 7, HRC_VTIME_NONE), HRC_OK);
+  EXPECT_EQ(p->start_action(p, {2, 0, 0}, "sdk.throw", "{}", 2, HRC_VTIME_NONE), HRC_OK);
+  EXPECT_EQ(p->start_action(p, {3, 1, 0}, "sdk.throw_int", nullptr, 0, HRC_VTIME_NONE), HRC_OK);
+  ASSERT_EQ(g_seen.size(), 3u);
+  EXPECT_EQ(g_seen[0].outcome, HRC_OUTCOME_OK);
+  EXPECT_EQ(g_seen[0].json, "{\"a\":1}");
+  EXPECT_EQ(g_seen[1].outcome, HRC_OUTCOME_FAILURE);
+  EXPECT_EQ(g_seen[1].json, "{\"error\":\"exception: boom\"}");
+  EXPECT_EQ(g_seen[2].outcome, HRC_OUTCOME_FAILURE);
+  EXPECT_EQ(g_seen[2].id.seq, 3u);
+  EXPECT_EQ(g_seen[2].id.index, 1u);
+  p->destroy(p);
+}
+
+TEST(AbiHeaders, JsonStringEscapes) {
+  EXPECT_EQ(hrc::sdk::Host::JsonString("a\"b\\c\n\x01"), "\"a\\\"b\\\\c\\n\\u0001\"");
+  EXPECT_EQ(hrc::sdk::Host::JsonString("h\xc3\xa9"), "\"h\xc3\xa9\"");
+}
+
+}  // namespace

@@ -1,0 +1,1035 @@
+// daemon/host/plugin_host.cc — loading plugins (dlopen, checks, hashes), the host
+// services each instance gets, dispatch on a bounded worker pool, the request table,
+// and the wall-clock watchdog. Contracts: plugin_host.h and hrc/plugin.h.
+#include "daemon/host/plugin_host.h"
+
+#include <dlfcn.h>
+#include <openssl/evp.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <cerrno>
+#include <cstddef>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <thread>
+
+namespace hrc::host {
+
+const char* OutcomeName(Outcome o) {
+  switch (o) {
+    case Outcome::kOk: return "ok";
+    case Outcome::kFailure: return "failure";
+    case Outcome::kTimeout: return "timeout";
+  }
+  return "unknown";
+}
+
+const char* NoticeKindName(NoticeKind k) {
+  switch (k) {
+    case NoticeKind::kLoaded: return "loaded";
+    case NoticeKind::kDiscarded: return "discarded";
+    case NoticeKind::kRefused: return "refused";
+    case NoticeKind::kMalformed: return "malformed";
+    case NoticeKind::kUnhealthy: return "unhealthy";
+    case NoticeKind::kDisabled: return "disabled";
+    case NoticeKind::kLog: return "log";
+  }
+  return "unknown";
+}
+
+nlohmann::json PluginInfo::ToJson() const {
+  return nlohmann::json{{"id", id},
+                        {"version", version},
+                        {"kind", kind},
+                        {"file", file},
+                        {"sha256", sha256},
+                        {"abi", std::to_string(abi_major) + "." + std::to_string(abi_minor)},
+                        {"actions", actions},
+                        {"event_types", event_types},
+                        {"description", description},
+                        {"health", health},
+                        {"hangs", hangs}};
+}
+
+namespace {
+
+std::string ModeString(mode_t mode) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "%04o", static_cast<unsigned>(mode & 07777));
+  return buf;
+}
+
+const char* StatusName(hrc_status s) {
+  switch (s) {
+    case HRC_OK: return "HRC_OK";
+    case HRC_E_INVALID_ARGUMENT: return "HRC_E_INVALID_ARGUMENT";
+    case HRC_E_NOT_FOUND: return "HRC_E_NOT_FOUND";
+    case HRC_E_PERMISSION: return "HRC_E_PERMISSION";
+    case HRC_E_UNAVAILABLE: return "HRC_E_UNAVAILABLE";
+    case HRC_E_UNSUPPORTED: return "HRC_E_UNSUPPORTED";
+    case HRC_E_INTERNAL: return "HRC_E_INTERNAL";
+  }
+  return "unknown status";
+}
+
+// A C string list from a descriptor (NULL-terminated; NULL = empty). Bounded so that a
+// missing terminator in a broken plugin cannot run away.
+Result<std::vector<std::string>> ReadList(const char* const* list, const std::string& what,
+                                          const std::string& file) {
+  std::vector<std::string> out;
+  if (list == nullptr) return out;
+  for (size_t i = 0; list[i] != nullptr; ++i) {
+    if (i >= 4096) {
+      return InvalidArgument("plugin file " + file + ": descriptor " + what +
+                             " list has no NULL terminator within 4096 entries");
+    }
+    if (list[i][0] == '\0') {
+      return InvalidArgument("plugin file " + file + ": descriptor " + what + " entry " +
+                             std::to_string(i) + " is empty");
+    }
+    out.emplace_back(list[i]);
+  }
+  return out;
+}
+
+bool KnownKind(std::string_view k) {
+  return k == HRC_KIND_PERCEPTION || k == HRC_KIND_ALLOCATION || k == HRC_KIND_MOTION ||
+         k == HRC_KIND_SPEECH || k == HRC_KIND_WORLD;
+}
+
+// A JSON object from plugin bytes, or nullopt with the reason.
+std::optional<nlohmann::json> ParseObject(const char* data, size_t len, std::string* why) {
+  if (data == nullptr || len == 0) return nlohmann::json::object();
+  nlohmann::json j = nlohmann::json::parse(data, data + len, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) {
+    *why = "not valid JSON (" + std::to_string(len) + " bytes)";
+    return std::nullopt;
+  }
+  if (!j.is_object()) {
+    *why = std::string("a JSON ") + j.type_name() + ", not an object";
+    return std::nullopt;
+  }
+  return j;
+}
+
+}  // namespace
+
+Status CheckPluginFile(const std::filesystem::path& file) {
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0) {
+    return NotFound("plugin file " + file.string() + ": cannot stat: " + std::strerror(errno));
+  }
+  if (!S_ISREG(st.st_mode)) {
+    return InvalidArgument("plugin file " + file.string() + " is not a regular file");
+  }
+  if ((st.st_mode & (S_IWGRP | S_IWOTH)) != 0) {
+    return FailedPrecondition("plugin file " + file.string() + " has mode " +
+                              ModeString(st.st_mode) +
+                              ": writable by group or others, so another user could replace "
+                              "the code hrcd runs; refusing it. Fix: chmod go-w " +
+                              file.string());
+  }
+  return Status::Ok();
+}
+
+Result<std::string> FileSha256(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return NotFound("cannot open " + file.string() + " to hash it");
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  if (ctx == nullptr || EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) != 1) {
+    EVP_MD_CTX_free(ctx);
+    return Internal("OpenSSL SHA-256 init failed");
+  }
+  char buf[65536];
+  while (in) {
+    in.read(buf, sizeof buf);
+    std::streamsize n = in.gcount();
+    if (n > 0) EVP_DigestUpdate(ctx, buf, static_cast<size_t>(n));
+  }
+  if (in.bad()) {
+    EVP_MD_CTX_free(ctx);
+    return DataLoss("read error while hashing " + file.string());
+  }
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int md_len = 0;
+  EVP_DigestFinal_ex(ctx, md, &md_len);
+  EVP_MD_CTX_free(ctx);
+  static const char kHex[] = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < md_len; ++i) {
+    hex.push_back(kHex[md[i] >> 4]);
+    hex.push_back(kHex[md[i] & 15]);
+  }
+  return hex;
+}
+
+class PluginHost::Impl {
+ public:
+  enum class Health { kOk, kUnhealthy, kDisabled };
+
+  // One loaded library and its instance. Address-stable (held by unique_ptr); its
+  // `services.ctx` points at it.
+  struct Loaded {
+    Impl* impl = nullptr;
+    size_t index = 0;
+    PluginInfo info;  // health/hangs fields are filled by List()
+    std::set<std::string> event_types;
+    std::set<std::string> actions;
+    bool is_world = false;
+    void* dl = nullptr;
+    const hrc_plugin_descriptor* desc = nullptr;
+    const hrc_plugin* inst = nullptr;
+    hrc_status (*start)(const hrc_plugin*, hrc_request_id, const char*, const char*, size_t,
+                        hrc_vtime) = nullptr;
+    void (*cancel)(const hrc_plugin*, hrc_request_id) = nullptr;
+    const hrc_world* world = nullptr;
+    std::string config_json;
+    hrc_host services{};
+    Health health = Health::kOk;  // guarded by Impl::mu_
+    int hangs = 0;                // guarded by Impl::mu_
+  };
+
+  struct Pending {
+    size_t plugin;
+    std::string action;
+    VTime deadline;
+    bool cancelled = false;
+  };
+  struct Job {
+    RequestId id;
+    size_t plugin;
+    std::string action;
+    std::string args;
+    VTime deadline;
+  };
+  // A start_action call in progress, watched by the watchdog.
+  struct Running {
+    size_t plugin;
+    RequestId id;
+    std::chrono::steady_clock::time_point since;
+    bool hung = false;  // counted by the watchdog; no longer "in flight"
+    bool pooled = false;
+  };
+
+  Impl(HostOptions options, HostSink* sink) : options_(std::move(options)), sink_(sink) {}
+  ~Impl() { Shutdown(); }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  Impl(Impl&&) = delete;
+  Impl& operator=(Impl&&) = delete;
+
+  Status Load();
+  void StartThreads();
+  void Shutdown();
+
+  Status Dispatch(ActionRequest request);
+  Status FailRequest(RequestId id, Outcome outcome, std::string reason, VTime vtime);
+  size_t ExpireDeadlines(VTime now);
+  VTime NextDeadline() const;
+  size_t pending() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return pending_.size();
+  }
+  size_t starts_in_flight() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return starts_in_flight_;
+  }
+  Result<std::string> Route(const std::string& action) const;
+  std::vector<PluginInfo> List() const;
+  std::vector<std::string> Worlds() const;
+  Result<Loaded*> World(const std::string& id);
+
+ private:
+  Status LoadFile(const std::filesystem::path& file);
+  Status CheckRoutes() const;
+  Result<size_t> RouteIndex(const std::string& action) const;
+  void RunStart(size_t plugin, RequestId id, const std::string& action, const std::string& args,
+                VTime deadline, bool pooled);
+  void WorkerLoop();
+  void WatchdogLoop();
+  // Removes `id` from pending_ and remembers it as expired. REQUIRES: mu_ held.
+  void ExpireLocked(RequestId id);
+  bool IsExpiredLocked(RequestId id) const { return expired_.count(id) != 0; }
+  void Emit(Notice n) { sink_->OnHostNotice(std::move(n)); }
+
+  // Host services (hrc_host function pointers). ctx is a Loaded*.
+  static hrc_status SvcPropose(void* ctx, const char* type, const char* json, size_t len,
+                               hrc_vtime vtime);
+  static hrc_status SvcComplete(void* ctx, hrc_request_id id, hrc_outcome outcome,
+                                const char* json, size_t len, hrc_vtime vtime);
+  static void SvcLog(void* ctx, hrc_log_level level, const char* msg, size_t len);
+  static const char* SvcConfig(void* ctx, size_t* len);
+  static hrc_vtime SvcNow(void* ctx);
+  static int SvcIsCancelled(void* ctx, hrc_request_id id);
+  static hrc_status SvcFrameGet(void* ctx, uint64_t frame_id, hrc_frame* out);
+  static void SvcFrameRelease(void* ctx, uint64_t frame_id);
+
+  const HostOptions options_;
+  HostSink* const sink_;  // not owned; outlives the host
+  // Written only during Load (before threads start) and Shutdown (after they stop).
+  std::vector<std::unique_ptr<Loaded>> plugins_;
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;      // workers wait on it; guarded by mu_
+  std::condition_variable watchdog_cv_;  // the watchdog sleeps on it
+  std::map<RequestId, Pending> pending_;  // guarded by mu_
+  std::set<RequestId> expired_;           // guarded by mu_
+  std::deque<RequestId> expired_order_;   // guarded by mu_; oldest first
+  std::deque<Job> queue_;                 // guarded by mu_
+  std::map<uint64_t, Running> running_;   // guarded by mu_; by call token
+  uint64_t next_token_ = 0;               // guarded by mu_
+  size_t starts_in_flight_ = 0;           // guarded by mu_
+  bool stopping_ = false;                 // guarded by mu_
+  std::atomic<bool> closed_{false};       // plugin calls refused once set
+  std::vector<std::thread> workers_;
+  std::thread watchdog_;
+};
+
+// --- Loading ----------------------------------------------------------------------------
+
+Status PluginHost::Impl::Load() {
+  std::vector<std::filesystem::path> files;
+  for (const auto& dir : options_.plugin_dirs) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) {
+      return NotFound("plugin directory " + dir.string() +
+                      " (from the config's plugin directories) does not exist or is not a "
+                      "directory");
+    }
+    struct stat st {};
+    if (::stat(dir.c_str(), &st) == 0 && (st.st_mode & S_IWOTH) && !(st.st_mode & S_ISVTX)) {
+      return FailedPrecondition("plugin directory " + dir.string() + " has mode " +
+                                ModeString(st.st_mode) +
+                                ": writable by others, so anyone could add a plugin; refusing "
+                                "it. Fix: chmod o-w " + dir.string());
+    }
+    std::vector<std::filesystem::path> here;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+      if (e.path().extension() == ".so" && e.is_regular_file(ec)) here.push_back(e.path());
+    }
+    if (ec) return Unavailable("listing plugin directory " + dir.string() + ": " + ec.message());
+    std::sort(here.begin(), here.end());
+    files.insert(files.end(), here.begin(), here.end());
+  }
+  files.insert(files.end(), options_.plugin_files.begin(), options_.plugin_files.end());
+  for (const auto& f : files) HRC_RETURN_IF_ERROR(LoadFile(std::filesystem::absolute(f)));
+  // Config for a plugin that is not loaded is allowed (optional plugins).
+  return CheckRoutes();
+}
+
+Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
+  const std::string f = file.string();
+  HRC_RETURN_IF_ERROR(CheckPluginFile(file));
+  Result<std::string> hash = FileSha256(file);
+  if (!hash.ok()) return hash.status();
+
+  auto p = std::make_unique<Loaded>();
+  p->impl = this;
+  p->index = plugins_.size();
+  p->info.file = f;
+  p->info.sha256 = *hash;
+  p->dl = ::dlopen(f.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (p->dl == nullptr) {
+    const char* e = ::dlerror();
+    return InvalidArgument("plugin file " + f + ": dlopen failed: " + (e ? e : "unknown error"));
+  }
+  // From here on `p` owns the handle; plugins_ takes it so Shutdown closes it on failure.
+  Loaded* lp = p.get();
+  plugins_.push_back(std::move(p));
+
+  void* sym = ::dlsym(lp->dl, HRC_PLUGIN_ENTRY_SYMBOL);
+  if (sym == nullptr) {
+    return InvalidArgument("plugin file " + f + " exports no symbol " HRC_PLUGIN_ENTRY_SYMBOL
+                           ": not an hrcd plugin (build it with hrc_add_plugin, "
+                           "docs/plugins.md)");
+  }
+  auto entry = reinterpret_cast<hrc_plugin_entry_fn>(sym);
+  const hrc_plugin_descriptor* d = entry();
+  if (d == nullptr) return InvalidArgument("plugin file " + f + ": hrc_plugin_entry() returned NULL");
+  constexpr size_t kVersionEnd = offsetof(hrc_plugin_descriptor, abi_minor) + sizeof(uint32_t);
+  if (d->size < kVersionEnd) {
+    return InvalidArgument("plugin file " + f + ": descriptor size " + std::to_string(d->size) +
+                           " is too small to hold an ABI version");
+  }
+  lp->info.abi_major = d->abi_major;
+  lp->info.abi_minor = d->abi_minor;
+  if (d->abi_major != HRC_ABI_MAJOR) {
+    return FailedPrecondition(
+        "plugin file " + f + " was built for plugin ABI " + std::to_string(d->abi_major) + "." +
+        std::to_string(d->abi_minor) + ", but this hrcd speaks plugin ABI " +
+        std::to_string(HRC_ABI_MAJOR) + "." + std::to_string(HRC_ABI_MINOR) +
+        "; major versions must match. Rebuild the plugin against the hrc " +
+        std::to_string(HRC_ABI_MAJOR) + ".x SDK, or remove it from the plugin directory");
+  }
+  constexpr size_t kV10End = offsetof(hrc_plugin_descriptor, create) + sizeof(void*);
+  if (d->size < kV10End) {
+    return InvalidArgument("plugin file " + f + ": descriptor size " + std::to_string(d->size) +
+                           " is smaller than ABI 1.0's " + std::to_string(kV10End));
+  }
+  if (d->id == nullptr || d->id[0] == '\0' || d->version == nullptr || d->kind == nullptr ||
+      d->create == nullptr) {
+    return InvalidArgument("plugin file " + f +
+                           ": descriptor lacks id, version, kind or create");
+  }
+  lp->desc = d;
+  lp->info.id = d->id;
+  lp->info.version = d->version;
+  lp->info.kind = d->kind;
+  lp->info.description = d->description ? d->description : "";
+  if (!KnownKind(lp->info.kind)) {
+    return InvalidArgument("plugin file " + f + " (" + lp->info.id + ") has kind '" +
+                           lp->info.kind + "'; this hrcd knows " HRC_KIND_PERCEPTION
+                           ", " HRC_KIND_ALLOCATION ", " HRC_KIND_MOTION ", " HRC_KIND_SPEECH
+                           ", " HRC_KIND_WORLD);
+  }
+  lp->is_world = lp->info.kind == HRC_KIND_WORLD;
+  for (size_t i = 0; i + 1 < plugins_.size(); ++i) {
+    if (plugins_[i]->info.id == lp->info.id) {
+      return FailedPrecondition("plugin id '" + lp->info.id + "' is declared by both " +
+                                plugins_[i]->info.file + " and " + f +
+                                "; remove one from the plugin directories");
+    }
+  }
+  Result<std::vector<std::string>> ev = ReadList(d->event_types, "event_types", f);
+  if (!ev.ok()) return ev.status();
+  Result<std::vector<std::string>> ac = ReadList(d->actions, "actions", f);
+  if (!ac.ok()) return ac.status();
+  lp->info.event_types = *ev;
+  lp->info.actions = *ac;
+  lp->event_types.insert(ev->begin(), ev->end());
+  lp->actions.insert(ac->begin(), ac->end());
+
+  auto cfg = options_.plugin_config.find(lp->info.id);
+  if (cfg != options_.plugin_config.end()) {
+    if (!cfg->second.is_object()) {
+      return InvalidArgument("config section of plugin '" + lp->info.id +
+                             "' must be a mapping (JSON object), got a " +
+                             cfg->second.type_name());
+    }
+    lp->config_json = cfg->second.dump();
+  } else {
+    lp->config_json = "{}";
+  }
+
+  lp->services.size = sizeof(hrc_host);
+  lp->services.ctx = lp;
+  lp->services.propose = &SvcPropose;
+  lp->services.complete = &SvcComplete;
+  lp->services.log = &SvcLog;
+  lp->services.config = &SvcConfig;
+  lp->services.now_vtime = &SvcNow;
+  lp->services.is_cancelled = &SvcIsCancelled;
+  lp->services.frame_get = &SvcFrameGet;
+  lp->services.frame_release = &SvcFrameRelease;
+
+  const hrc_plugin* inst = d->create(&lp->services);
+  if (inst == nullptr) {
+    return Internal("plugin '" + lp->info.id + "' (" + f +
+                    "): create() returned NULL; its log messages above say why");
+  }
+  lp->inst = inst;
+  constexpr size_t kInstV10 = offsetof(hrc_plugin, world) + sizeof(void*);
+  constexpr size_t kInstMin = offsetof(hrc_plugin, destroy) + sizeof(void*);
+  if (inst->size < kInstMin || inst->start_action == nullptr || inst->destroy == nullptr) {
+    return InvalidArgument("plugin '" + lp->info.id + "' (" + f +
+                           "): instance lacks start_action or destroy");
+  }
+  lp->start = inst->start_action;
+  lp->cancel = inst->cancel;
+  if (inst->size >= kInstV10) lp->world = inst->world;
+  if (lp->is_world) {
+    constexpr size_t kWorldV10 = offsetof(hrc_world, resume) + sizeof(void*);
+    const hrc_world* w = lp->world;
+    if (w == nullptr || w->size < kWorldV10 || !w->deliver || !w->next_time || !w->advance ||
+        !w->resume) {
+      return InvalidArgument("plugin '" + lp->info.id + "' (" + f +
+                             ") has kind " HRC_KIND_WORLD
+                             " but its instance lacks the world hooks (deliver, next_time, "
+                             "advance, resume)");
+    }
+  } else {
+    lp->world = nullptr;
+  }
+  nlohmann::json detail = lp->info.ToJson();
+  detail.erase("health");
+  detail.erase("hangs");
+  Emit(Notice{NoticeKind::kLoaded, lp->info.id, std::nullopt,
+              "loaded plugin " + lp->info.id + " " + lp->info.version + " (" + lp->info.kind +
+                  ") from " + f,
+              std::move(detail)});
+  return Status::Ok();
+}
+
+Status PluginHost::Impl::CheckRoutes() const {
+  for (const auto& [action, id] : options_.routes) {
+    auto it = std::find_if(plugins_.begin(), plugins_.end(),
+                           [&](const auto& p) { return p->info.id == id; });
+    if (it == plugins_.end()) {
+      return NotFound("route '" + action + "' names plugin '" + id +
+                      "', which is not loaded from the plugin directories");
+    }
+    const Loaded& p = **it;
+    bool prefix = !action.empty() && action.back() == '.';
+    bool offers = prefix ? std::any_of(p.actions.begin(), p.actions.end(),
+                                       [&](const std::string& a) { return a.rfind(action, 0) == 0; })
+                         : p.actions.count(action) != 0;
+    if (!offers) {
+      return InvalidArgument("route '" + action + "' names plugin '" + id + "' (" + p.info.file +
+                             "), which offers no such action");
+    }
+  }
+  std::map<std::string, std::vector<std::string>> offered;
+  for (const auto& p : plugins_) {
+    for (const auto& a : p->actions) offered[a].push_back(p->info.id);
+  }
+  for (const auto& [action, ids] : offered) {
+    if (ids.size() < 2) continue;
+    bool routed = false;
+    for (const auto& [r, id] : options_.routes) {
+      (void)id;
+      if (r == action || (!r.empty() && r.back() == '.' && action.rfind(r, 0) == 0)) routed = true;
+    }
+    if (!routed) {
+      return FailedPrecondition("action '" + action + "' is offered by plugins '" + ids[0] +
+                                "' and '" + ids[1] +
+                                "'; name one for it in the cell config's routes");
+    }
+  }
+  return Status::Ok();
+}
+
+Result<size_t> PluginHost::Impl::RouteIndex(const std::string& action) const {
+  const std::string* best = nullptr;
+  size_t best_len = 0;
+  for (const auto& [r, id] : options_.routes) {
+    bool match = r == action || (!r.empty() && r.back() == '.' && action.rfind(r, 0) == 0);
+    if (match && (best == nullptr || r.size() > best_len)) {
+      best = &id;
+      best_len = r.size();
+    }
+  }
+  if (best != nullptr) {
+    for (const auto& p : plugins_) {
+      if (p->info.id != *best) continue;
+      if (p->actions.count(action) == 0) {
+        return NotFound("action '" + action + "' routes to plugin '" + *best +
+                        "', which does not offer it (offers: " +
+                        nlohmann::json(p->info.actions).dump() + ")");
+      }
+      return p->index;
+    }
+  }
+  for (const auto& p : plugins_) {
+    if (p->actions.count(action) != 0) return p->index;
+  }
+  return NotFound("no loaded plugin offers action '" + action +
+                  "'; load one that does or fix the model's action name");
+}
+
+Result<std::string> PluginHost::Impl::Route(const std::string& action) const {
+  Result<size_t> i = RouteIndex(action);
+  if (!i.ok()) return i.status();
+  return plugins_[*i]->info.id;
+}
+
+void PluginHost::Impl::StartThreads() {
+  int n = std::max(1, options_.workers);
+  for (int i = 0; i < n; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  watchdog_ = std::thread([this] { WatchdogLoop(); });
+}
+
+void PluginHost::Impl::Shutdown() {
+  std::vector<std::pair<size_t, RequestId>> to_cancel;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    if (stopping_ && workers_.empty() && !watchdog_.joinable() && plugins_.empty()) return;
+    stopping_ = true;
+    for (const Job& j : queue_) pending_.erase(j.id);
+    queue_.clear();
+    for (auto& [id, p] : pending_) {
+      p.cancelled = true;
+      to_cancel.emplace_back(p.plugin, id);
+    }
+    pending_.clear();
+  }
+  closed_ = true;
+  work_cv_.notify_all();
+  watchdog_cv_.notify_all();
+  for (const auto& [plugin, id] : to_cancel) {
+    const Loaded& p = *plugins_[plugin];
+    if (p.cancel) p.cancel(p.inst, id.ToC());
+  }
+  for (auto& t : workers_) t.join();
+  workers_.clear();
+  if (watchdog_.joinable()) watchdog_.join();
+  // Destroy in reverse load order, then unload.
+  for (auto it = plugins_.rbegin(); it != plugins_.rend(); ++it) {
+    Loaded& p = **it;
+    if (p.inst != nullptr) p.inst->destroy(p.inst);
+    p.inst = nullptr;
+  }
+  for (auto it = plugins_.rbegin(); it != plugins_.rend(); ++it) {
+    if ((*it)->dl != nullptr) ::dlclose((*it)->dl);
+  }
+  plugins_.clear();
+}
+
+// --- Dispatch and the request table -----------------------------------------------------
+
+void PluginHost::Impl::ExpireLocked(RequestId id) {
+  pending_.erase(id);
+  if (expired_.insert(id).second) {
+    expired_order_.push_back(id);
+    while (expired_order_.size() > options_.expired_memory) {
+      expired_.erase(expired_order_.front());
+      expired_order_.pop_front();
+    }
+  }
+}
+
+Status PluginHost::Impl::Dispatch(ActionRequest request) {
+  Result<size_t> idx = RouteIndex(request.action);
+  if (!idx.ok()) return idx.status().Prefixed("request " + request.id.ToString());
+  Loaded& p = *plugins_[*idx];
+  std::string args = request.args.is_null() ? "{}" : request.args.dump();
+  std::optional<Completion> refused;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    if (stopping_) return Unavailable("plugin host is shutting down");
+    if (pending_.count(request.id) || IsExpiredLocked(request.id)) {
+      return InvalidArgument("request id " + request.id.ToString() +
+                             " was already dispatched; request ids are (input seq, index) and "
+                             "must be unique");
+    }
+    if (p.health == Health::kDisabled) {
+      ExpireLocked(request.id);
+      Completion c;
+      c.request = request.id;
+      c.source = p.info.id;
+      c.action = request.action;
+      c.outcome = Outcome::kFailure;
+      c.result = {{"error", "plugin '" + p.info.id + "' is disabled after " +
+                                std::to_string(p.hangs) + " hung start_action calls"}};
+      c.vtime = sink_->NowVtime();
+      c.by_host = true;
+      refused = std::move(c);
+    } else if (!p.is_world && queue_.size() >= options_.queue_limit) {
+      return ResourceExhausted("plugin start queue is full (" +
+                               std::to_string(options_.queue_limit) + " waiting); request " +
+                               request.id.ToString() + " not dispatched");
+    } else {
+      pending_.emplace(request.id, Pending{p.index, request.action, request.deadline});
+      if (!p.is_world) {
+        queue_.push_back(Job{request.id, p.index, request.action, std::move(args),
+                             request.deadline});
+        ++starts_in_flight_;
+      }
+    }
+  }
+  if (refused) {
+    sink_->OnCompletion(std::move(*refused));
+    return Status::Ok();
+  }
+  if (p.is_world) {
+    RunStart(p.index, request.id, request.action, args, request.deadline, /*pooled=*/false);
+  } else {
+    work_cv_.notify_one();
+  }
+  return Status::Ok();
+}
+
+void PluginHost::Impl::RunStart(size_t plugin, RequestId id, const std::string& action,
+                                const std::string& args, VTime deadline, bool pooled) {
+  Loaded& p = *plugins_[plugin];
+  uint64_t token;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    token = next_token_++;
+    running_.emplace(token, Running{plugin, id, std::chrono::steady_clock::now(), false, pooled});
+  }
+  hrc_status s = p.start(p.inst, id.ToC(), action.c_str(), args.data(), args.size(), deadline);
+  bool fail = false;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    auto it = running_.find(token);
+    if (pooled && !it->second.hung) --starts_in_flight_;
+    running_.erase(it);
+    fail = s != HRC_OK && pending_.count(id) != 0;
+  }
+  if (fail) {
+    (void)FailRequest(id, Outcome::kFailure,
+                      "plugin '" + p.info.id + "' refused to start action '" + action + "': " +
+                          StatusName(s),
+                      sink_->NowVtime());
+  }
+}
+
+void PluginHost::Impl::WorkerLoop() {
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock<std::mutex> l(mu_);
+      work_cv_.wait(l, [&] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      job = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    RunStart(job.plugin, job.id, job.action, job.args, job.deadline, /*pooled=*/true);
+  }
+}
+
+Status PluginHost::Impl::FailRequest(RequestId id, Outcome outcome, std::string reason,
+                                     VTime vtime) {
+  Completion c;
+  const Loaded* p;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    auto it = pending_.find(id);
+    if (it == pending_.end()) {
+      return NotFound("request " + id.ToString() + " is not pending (answered, failed or never "
+                      "dispatched)");
+    }
+    p = plugins_[it->second.plugin].get();
+    c.request = id;
+    c.source = p->info.id;
+    c.action = it->second.action;
+    ExpireLocked(id);
+    // Drop it from the start queue too, if a worker has not taken it yet.
+    for (auto q = queue_.begin(); q != queue_.end(); ++q) {
+      if (q->id == id) {
+        queue_.erase(q);
+        --starts_in_flight_;
+        break;
+      }
+    }
+  }
+  c.outcome = outcome;
+  c.result = {{"error", reason}};
+  c.vtime = vtime;
+  c.by_host = true;
+  if (p->cancel) p->cancel(p->inst, id.ToC());
+  sink_->OnCompletion(std::move(c));
+  return Status::Ok();
+}
+
+size_t PluginHost::Impl::ExpireDeadlines(VTime now) {
+  std::vector<std::pair<RequestId, VTime>> due;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    for (const auto& [id, p] : pending_) {
+      if (p.deadline != kNoTime && p.deadline <= now) due.emplace_back(id, p.deadline);
+    }
+  }
+  size_t n = 0;
+  for (const auto& [id, deadline] : due) {
+    Status s = FailRequest(id, Outcome::kTimeout,
+                           "request " + id.ToString() + " missed its virtual deadline " +
+                               std::to_string(deadline) + " ns (now " + std::to_string(now) +
+                               " ns)",
+                           deadline);
+    if (s.ok()) ++n;
+  }
+  return n;
+}
+
+VTime PluginHost::Impl::NextDeadline() const {
+  std::lock_guard<std::mutex> l(mu_);
+  VTime best = kNoTime;
+  for (const auto& [id, p] : pending_) best = std::min(best, p.deadline);
+  return best;
+}
+
+std::vector<PluginInfo> PluginHost::Impl::List() const {
+  std::lock_guard<std::mutex> l(mu_);
+  std::vector<PluginInfo> out;
+  for (const auto& p : plugins_) {
+    PluginInfo i = p->info;
+    i.hangs = p->hangs;
+    i.health = p->health == Health::kOk          ? "ok"
+               : p->health == Health::kUnhealthy ? "unhealthy"
+                                                 : "disabled";
+    out.push_back(std::move(i));
+  }
+  return out;
+}
+
+std::vector<std::string> PluginHost::Impl::Worlds() const {
+  std::vector<std::string> out;
+  for (const auto& p : plugins_) {
+    if (p->is_world) out.push_back(p->info.id);
+  }
+  return out;
+}
+
+Result<PluginHost::Impl::Loaded*> PluginHost::Impl::World(const std::string& id) {
+  for (auto& p : plugins_) {
+    if (p->info.id == id) {
+      if (!p->is_world) {
+        return InvalidArgument("plugin '" + id + "' has kind " + p->info.kind +
+                               ", not " HRC_KIND_WORLD);
+      }
+      return p.get();
+    }
+  }
+  return NotFound("no world plugin '" + id + "' is loaded");
+}
+
+// --- The watchdog -----------------------------------------------------------------------
+
+void PluginHost::Impl::WatchdogLoop() {
+  std::unique_lock<std::mutex> l(mu_);
+  while (!stopping_) {
+    watchdog_cv_.wait_for(l, options_.watchdog_period);
+    if (stopping_) break;
+    auto now = std::chrono::steady_clock::now();
+    struct Hang {
+      size_t plugin;
+      RequestId id;
+      int hangs;
+      bool disabled;
+    };
+    std::vector<Hang> hangs;
+    for (auto& [token, r] : running_) {
+      (void)token;
+      if (r.hung || now - r.since < options_.hang_timeout) continue;
+      r.hung = true;
+      if (r.pooled) --starts_in_flight_;
+      Loaded& p = *plugins_[r.plugin];
+      ++p.hangs;
+      bool disable = p.hangs >= options_.max_hangs && p.health != Health::kDisabled;
+      if (disable) {
+        p.health = Health::kDisabled;
+      } else if (p.health == Health::kOk) {
+        p.health = Health::kUnhealthy;
+      }
+      hangs.push_back(Hang{r.plugin, r.id, p.hangs, disable});
+    }
+    if (hangs.empty()) continue;
+    l.unlock();
+    for (const Hang& h : hangs) {
+      const Loaded& p = *plugins_[h.plugin];
+      std::string ms = std::to_string(options_.hang_timeout.count());
+      Emit(Notice{NoticeKind::kUnhealthy, p.info.id, h.id,
+                  "plugin '" + p.info.id + "': start_action for request " + h.id.ToString() +
+                      " has not returned within " + ms + " ms (hang " + std::to_string(h.hangs) +
+                      " of " + std::to_string(options_.max_hangs) + " allowed)",
+                  {{"hangs", h.hangs}, {"max_hangs", options_.max_hangs}}});
+      if (h.disabled) {
+        Emit(Notice{NoticeKind::kDisabled, p.info.id, h.id,
+                    "plugin '" + p.info.id + "' disabled after " + std::to_string(h.hangs) +
+                        " hung start_action calls; its actions now fail at once",
+                    {{"hangs", h.hangs}}});
+      }
+      (void)FailRequest(h.id, Outcome::kFailure,
+                        "plugin '" + p.info.id + "' hung in start_action for more than " + ms +
+                            " ms (wall clock)",
+                        sink_->NowVtime());
+    }
+    l.lock();
+  }
+}
+
+// --- Host services ----------------------------------------------------------------------
+
+hrc_status PluginHost::Impl::SvcPropose(void* ctx, const char* type, const char* json,
+                                        size_t len, hrc_vtime vtime) {
+  auto* p = static_cast<Loaded*>(ctx);
+  Impl* self = p->impl;
+  if (self->closed_) return HRC_E_UNAVAILABLE;
+  std::string t = type ? type : "";
+  if (p->event_types.count(t) == 0) {
+    self->Emit(Notice{NoticeKind::kRefused, p->info.id, std::nullopt,
+                      "plugin '" + p->info.id + "' proposed event type '" + t +
+                          "', which its descriptor does not declare (declared: " +
+                          nlohmann::json(p->info.event_types).dump() + "); refused",
+                      {{"event_type", t}}});
+    return HRC_E_PERMISSION;
+  }
+  std::string why;
+  std::optional<nlohmann::json> payload = ParseObject(json, len, &why);
+  if (!payload) {
+    self->Emit(Notice{NoticeKind::kMalformed, p->info.id, std::nullopt,
+                      "plugin '" + p->info.id + "' proposed a '" + t + "' event whose payload is " +
+                          why + "; refused",
+                      {{"event_type", t}}});
+    return HRC_E_INVALID_ARGUMENT;
+  }
+  self->sink_->OnProposal(Proposal{p->info.id, std::move(t), std::move(*payload), vtime});
+  return HRC_OK;
+}
+
+hrc_status PluginHost::Impl::SvcComplete(void* ctx, hrc_request_id cid, hrc_outcome outcome,
+                                         const char* json, size_t len, hrc_vtime vtime) {
+  auto* p = static_cast<Loaded*>(ctx);
+  Impl* self = p->impl;
+  if (self->closed_) return HRC_E_UNAVAILABLE;
+  const RequestId id = RequestId::FromC(cid);
+  std::string why;
+  std::optional<nlohmann::json> result = ParseObject(json, len, &why);
+  if (result && outcome != HRC_OUTCOME_OK && outcome != HRC_OUTCOME_FAILURE) {
+    why = "outcome " + std::to_string(outcome) + " is neither HRC_OUTCOME_OK nor "
+          "HRC_OUTCOME_FAILURE";
+    result.reset();
+  }
+  Completion c;
+  c.request = id;
+  c.source = p->info.id;
+  c.vtime = vtime;
+  std::optional<Notice> notice;
+  hrc_status rc = HRC_OK;
+  bool emit = false;
+  const std::string who = "plugin '" + p->info.id + "'";
+  {
+    std::lock_guard<std::mutex> l(self->mu_);
+    auto it = self->pending_.find(id);
+    if (it == self->pending_.end()) {
+      const bool expired = self->IsExpiredLocked(id);
+      notice = Notice{NoticeKind::kDiscarded, p->info.id, id,
+                      who + " sent a result for request " + id.ToString() + ", which is " +
+                          (expired ? "expired (already answered, failed, or past its deadline)"
+                                   : "unknown (never dispatched to it)") +
+                          "; discarded",
+                      {{"reason", expired ? "expired" : "unknown"},
+                       {"outcome", outcome == HRC_OUTCOME_OK ? "ok" : "failure"},
+                       {"vtime", vtime}}};
+      rc = HRC_E_NOT_FOUND;
+    } else if (it->second.plugin != p->index) {
+      notice = Notice{NoticeKind::kRefused, p->info.id, id,
+                      who + " sent a result for request " + id.ToString() +
+                          ", which belongs to plugin '" +
+                          self->plugins_[it->second.plugin]->info.id + "'; refused",
+                      {{"owner", self->plugins_[it->second.plugin]->info.id}}};
+      rc = HRC_E_PERMISSION;
+    } else {
+      c.action = it->second.action;
+      self->ExpireLocked(id);
+      emit = true;
+      if (result) {
+        c.outcome = outcome == HRC_OUTCOME_OK ? Outcome::kOk : Outcome::kFailure;
+        c.result = std::move(*result);
+      } else {
+        std::string m = who + " sent a malformed result for request " + id.ToString() +
+                        " (action '" + c.action + "'): " + why;
+        c.outcome = Outcome::kFailure;
+        c.result = {{"error", m}};
+        c.by_host = true;
+        notice = Notice{NoticeKind::kMalformed, p->info.id, id, m, nlohmann::json::object()};
+        rc = HRC_E_INVALID_ARGUMENT;
+      }
+    }
+  }
+  if (notice) self->Emit(std::move(*notice));
+  if (emit) self->sink_->OnCompletion(std::move(c));
+  return rc;
+}
+
+void PluginHost::Impl::SvcLog(void* ctx, hrc_log_level level, const char* msg, size_t len) {
+  auto* p = static_cast<Loaded*>(ctx);
+  if (p->impl->closed_) return;
+  p->impl->Emit(Notice{NoticeKind::kLog, p->info.id, std::nullopt,
+                       std::string(msg ? msg : "", msg ? len : 0), {{"level", level}}});
+}
+
+const char* PluginHost::Impl::SvcConfig(void* ctx, size_t* len) {
+  auto* p = static_cast<Loaded*>(ctx);
+  if (len) *len = p->config_json.size();
+  return p->config_json.c_str();
+}
+
+hrc_vtime PluginHost::Impl::SvcNow(void* ctx) {
+  return static_cast<Loaded*>(ctx)->impl->sink_->NowVtime();
+}
+
+int PluginHost::Impl::SvcIsCancelled(void* ctx, hrc_request_id cid) {
+  auto* p = static_cast<Loaded*>(ctx);
+  Impl* self = p->impl;
+  std::lock_guard<std::mutex> l(self->mu_);
+  auto it = self->pending_.find(RequestId::FromC(cid));
+  if (it == self->pending_.end()) return 1;
+  return it->second.cancelled ? 1 : 0;
+}
+
+hrc_status PluginHost::Impl::SvcFrameGet(void* ctx, uint64_t frame_id, hrc_frame* out) {
+  (void)ctx;
+  (void)frame_id;
+  (void)out;
+  return HRC_E_UNSUPPORTED;
+}
+
+void PluginHost::Impl::SvcFrameRelease(void* ctx, uint64_t frame_id) {
+  (void)ctx;
+  (void)frame_id;
+}
+
+// --- PluginHost -------------------------------------------------------------------------
+
+Result<std::unique_ptr<PluginHost>> PluginHost::Create(HostOptions options, HostSink* sink) {
+  HRC_DEMAND(sink != nullptr);
+  auto impl = std::make_unique<Impl>(std::move(options), sink);
+  Status s = impl->Load();
+  if (!s.ok()) return s;  // ~Impl destroys what was created and dlcloses
+  impl->StartThreads();
+  return std::unique_ptr<PluginHost>(new PluginHost(std::move(impl)));
+}
+
+PluginHost::PluginHost(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+PluginHost::~PluginHost() = default;
+
+Status PluginHost::Dispatch(ActionRequest request) { return impl_->Dispatch(std::move(request)); }
+Status PluginHost::FailRequest(RequestId id, Outcome outcome, std::string reason, VTime vtime) {
+  return impl_->FailRequest(id, outcome, std::move(reason), vtime);
+}
+size_t PluginHost::ExpireDeadlines(VTime now) { return impl_->ExpireDeadlines(now); }
+VTime PluginHost::NextDeadline() const { return impl_->NextDeadline(); }
+size_t PluginHost::pending() const { return impl_->pending(); }
+size_t PluginHost::starts_in_flight() const { return impl_->starts_in_flight(); }
+Result<std::string> PluginHost::Route(const std::string& action) const {
+  return impl_->Route(action);
+}
+std::vector<PluginInfo> PluginHost::List() const { return impl_->List(); }
+std::vector<std::string> PluginHost::Worlds() const { return impl_->Worlds(); }
+
+Status PluginHost::Deliver(const std::string& world, const nlohmann::json& record) {
+  auto w = impl_->World(world);
+  if (!w.ok()) return w.status();
+  std::string s = record.dump();
+  (*w)->world->deliver((*w)->inst, s.data(), s.size());
+  return Status::Ok();
+}
+
+Result<std::optional<VTime>> PluginHost::NextTime(const std::string& world) {
+  auto w = impl_->World(world);
+  if (!w.ok()) return w.status();
+  hrc_vtime t = 0;
+  if ((*w)->world->next_time((*w)->inst, &t) == 0) return std::optional<VTime>();
+  return std::optional<VTime>(t);
+}
+
+Status PluginHost::Advance(const std::string& world, VTime t) {
+  auto w = impl_->World(world);
+  if (!w.ok()) return w.status();
+  (*w)->world->advance((*w)->inst, t);
+  return Status::Ok();
+}
+
+Status PluginHost::Resume(const std::string& world, VTime last_vtime,
+                          const nlohmann::json& own_events) {
+  auto w = impl_->World(world);
+  if (!w.ok()) return w.status();
+  if (!own_events.is_array()) {
+    return InvalidArgument("Resume: own_events must be a JSON array, got a " +
+                           std::string(own_events.type_name()));
+  }
+  std::string s = own_events.dump();
+  (*w)->world->resume((*w)->inst, last_vtime, s.data(), s.size());
+  return Status::Ok();
+}
+
+}  // namespace hrc::host

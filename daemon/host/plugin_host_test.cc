@@ -1,0 +1,464 @@
+// daemon/host/plugin_host_test.cc — the plugin host against real .so files
+// (daemon/host/testdata/), copied into a private temp directory with the mode each test
+// needs: loading, refusals (ABI major, writable files), routing, failures made from
+// exceptions / deadlines / hangs / malformed results, authority checks (declared event
+// types, own request ids), discarded late results, and the world pass-through.
+#include "daemon/host/plugin_host.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace hrc::host {
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+
+class RecordingSink final : public HostSink {
+ public:
+  RecordingSink() = default;
+  RecordingSink(const RecordingSink&) = delete;
+  RecordingSink& operator=(const RecordingSink&) = delete;
+
+  void OnProposal(Proposal p) override {
+    std::lock_guard<std::mutex> l(mu_);
+    proposals.push_back(std::move(p));
+    cv_.notify_all();
+  }
+  void OnCompletion(Completion c) override {
+    std::lock_guard<std::mutex> l(mu_);
+    completions.push_back(std::move(c));
+    cv_.notify_all();
+  }
+  void OnHostNotice(Notice n) override {
+    std::lock_guard<std::mutex> l(mu_);
+    notices.push_back(std::move(n));
+    cv_.notify_all();
+  }
+  VTime NowVtime() const override { return now; }
+
+  // Waits (wall clock, bounded) until pred holds under the lock.
+  bool WaitFor(const std::function<bool()>& pred, milliseconds timeout = milliseconds(5000)) {
+    std::unique_lock<std::mutex> l(mu_);
+    return cv_.wait_for(l, timeout, pred);
+  }
+  std::optional<Completion> CompletionFor(RequestId id) {
+    std::optional<Completion> out;
+    WaitFor([&] {
+      for (const auto& c : completions) {
+        if (c.request == id) {
+          out = c;
+          return true;
+        }
+      }
+      return false;
+    });
+    return out;
+  }
+  std::optional<Notice> NoticeOf(NoticeKind k, milliseconds timeout = milliseconds(5000)) {
+    std::optional<Notice> out;
+    WaitFor(
+        [&] {
+          for (const auto& n : notices) {
+            if (n.kind == k) {
+              out = n;
+              return true;
+            }
+          }
+          return false;
+        },
+        timeout);
+    return out;
+  }
+  size_t CompletionCount(RequestId id) {
+    std::lock_guard<std::mutex> l(mu_);
+    size_t n = 0;
+    for (const auto& c : completions) n += c.request == id;
+    return n;
+  }
+
+  std::atomic<VTime> now{0};
+  // Guarded by mu_ (read them only after WaitFor or once the host is gone).
+  std::vector<Proposal> proposals;
+  std::vector<Completion> completions;
+  std::vector<Notice> notices;
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+};
+
+// A private directory (mode 0700) holding copies of the test plugins.
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl = (fs::temp_directory_path() / "hrc_host_test.XXXXXX").string();
+    char* d = ::mkdtemp(tmpl.data());
+    HRC_DEMAND(d != nullptr);
+    path_ = d;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  fs::path Copy(const char* from, const std::string& name, mode_t mode) {
+    fs::path to = path_ / name;
+    fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+    HRC_DEMAND(::chmod(to.c_str(), mode) == 0);
+    return to;
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// Polls `pred` (wall clock, bounded) for state the sink is not told about.
+bool Eventually(const std::function<bool()>& pred) {
+  for (int i = 0; i < 5000; ++i) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(milliseconds(1));
+  }
+  return pred();
+}
+
+HostOptions Opts(const TempDir& dir) {
+  HostOptions o;
+  o.plugin_dirs.push_back(dir.path());
+  o.workers = 3;
+  return o;
+}
+
+ActionRequest Req(uint64_t seq, std::string action, nlohmann::json args = nlohmann::json::object(),
+                  VTime deadline = kNoTime) {
+  return ActionRequest{RequestId{seq, 0}, std::move(action), std::move(args), deadline};
+}
+
+std::string Sha256sum(const fs::path& file) {
+  std::string cmd = "sha256sum '" + file.string() + "'";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  HRC_DEMAND(f != nullptr);
+  char buf[65] = {};
+  size_t n = std::fread(buf, 1, 64, f);
+  ::pclose(f);
+  return std::string(buf, n);
+}
+
+TEST(PluginHost, LoadsGoodPluginListsItAndRunsAnAction) {
+  TempDir dir;
+  fs::path file = dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+
+  auto list = (*host)->List();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0].id, "test.a");
+  EXPECT_EQ(list[0].version, "1.2.3");
+  EXPECT_EQ(list[0].kind, "hrc.perception/1");
+  EXPECT_EQ(list[0].file, fs::absolute(file).string());
+  EXPECT_EQ(list[0].sha256, Sha256sum(file));
+  EXPECT_EQ(list[0].health, "ok");
+  EXPECT_EQ(list[0].abi_major, 1u);
+  EXPECT_NE(std::find(list[0].actions.begin(), list[0].actions.end(), "a.echo"),
+            list[0].actions.end());
+  EXPECT_EQ(list[0].event_types, std::vector<std::string>{"test.observed"});
+  auto loaded = sink.NoticeOf(NoticeKind::kLoaded);
+  ASSERT_TRUE(loaded);
+  EXPECT_EQ(loaded->detail["sha256"], Sha256sum(file));
+
+  sink.now = 1234;
+  ASSERT_TRUE((*host)->Dispatch(Req(10, "a.echo", {{"x", 1}})).ok());
+  auto c = sink.CompletionFor({10, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kOk);
+  EXPECT_EQ(c->source, "test.a");
+  EXPECT_EQ(c->action, "a.echo");
+  EXPECT_EQ(c->result, (nlohmann::json{{"x", 1}}));
+  EXPECT_EQ(c->vtime, 1234);
+  EXPECT_FALSE(c->by_host);
+  EXPECT_EQ((*host)->pending(), 0u);
+}
+
+TEST(PluginHost, RefusesAnotherAbiMajorNamingFileAndBothVersions) {
+  TempDir dir;
+  fs::path file = dir.Copy(HRC_TP_ABI2, "future.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_FALSE(host.ok());
+  const std::string m = host.status().message();
+  EXPECT_EQ(host.status().code(), Code::kFailedPrecondition);
+  EXPECT_NE(m.find(fs::absolute(file).string()), std::string::npos) << m;
+  EXPECT_NE(m.find("ABI 2.3"), std::string::npos) << m;
+  EXPECT_NE(m.find("ABI 1.0"), std::string::npos) << m;
+}
+
+TEST(PluginHost, RefusesFilesWritableByOthersOrGroup) {
+  for (mode_t mode : {mode_t{0777}, mode_t{0666}, mode_t{0775}}) {
+    TempDir dir;
+    fs::path file = dir.Copy(HRC_TP_A, "a.so", mode);
+    RecordingSink sink;
+    auto host = PluginHost::Create(Opts(dir), &sink);
+    ASSERT_FALSE(host.ok()) << std::oct << mode;
+    const std::string m = host.status().message();
+    char want[8];
+    std::snprintf(want, sizeof want, "%04o", static_cast<unsigned>(mode));
+    EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+    EXPECT_NE(m.find(want), std::string::npos) << m;
+    EXPECT_NE(m.find("chmod go-w"), std::string::npos) << m;
+    EXPECT_TRUE(sink.notices.empty());  // nothing was loaded
+  }
+}
+
+TEST(PluginHost, RoutesByLongestPrefixAndRefusesAmbiguity) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  dir.Copy(HRC_TP_B, "b.so", 0755);
+  {
+    RecordingSink sink;
+    auto host = PluginHost::Create(Opts(dir), &sink);
+    ASSERT_FALSE(host.ok());  // both offer common.ping and no route names one
+    EXPECT_NE(host.status().message().find("common.ping"), std::string::npos);
+  }
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.routes = {{"common.", "test.a"}, {"common.ping", "test.b"}};
+  auto host = PluginHost::Create(o, &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  EXPECT_EQ(*(*host)->Route("common.ping"), "test.b");  // exact beats prefix
+  EXPECT_EQ(*(*host)->Route("a.echo"), "test.a");
+  EXPECT_EQ(*(*host)->Route("b.echo"), "test.b");
+  EXPECT_EQ((*host)->Route("nobody.offers").status().code(), Code::kNotFound);
+  ASSERT_TRUE((*host)->Dispatch(Req(1, "common.ping")).ok());
+  EXPECT_EQ(sink.CompletionFor({1, 0})->source, "test.b");
+  EXPECT_EQ((*host)->Dispatch(Req(2, "nobody.offers")).code(), Code::kNotFound);
+  EXPECT_EQ((*host)->Dispatch(Req(1, "a.echo")).code(), Code::kInvalidArgument);  // reused id
+
+  HostOptions bad = Opts(dir);
+  bad.routes = {{"common.ping", "test.missing"}};
+  EXPECT_EQ(PluginHost::Create(bad, &sink).status().code(), Code::kNotFound);
+}
+
+TEST(PluginHost, ThrowingActionBecomesFailureCompletion) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(3, "a.throw")).ok());
+  auto c = sink.CompletionFor({3, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kFailure);
+  EXPECT_EQ(c->result["error"], "exception: boom from a");
+}
+
+TEST(PluginHost, MissedDeadlineFailsAndLateResultIsDiscarded) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(4, "a.never", {}, 1000)).ok());
+  ASSERT_TRUE(Eventually([&] { return (*host)->starts_in_flight() == 0; }));
+  EXPECT_EQ((*host)->NextDeadline(), 1000);
+  EXPECT_EQ((*host)->ExpireDeadlines(999), 0u);
+  EXPECT_EQ((*host)->pending(), 1u);
+  EXPECT_EQ((*host)->ExpireDeadlines(1000), 1u);
+  auto c = sink.CompletionFor({4, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kTimeout);
+  EXPECT_TRUE(c->by_host);
+  EXPECT_EQ(c->vtime, 1000);
+  EXPECT_NE(c->result["error"].get<std::string>().find("deadline"), std::string::npos);
+  EXPECT_EQ((*host)->NextDeadline(), kNoTime);
+
+  // The plugin answers late: discarded, reported, and the plugin is told NOT_FOUND.
+  ASSERT_TRUE((*host)->Dispatch(Req(5, "a.flush")).ok());
+  auto f = sink.CompletionFor({5, 0});
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->result["rcs"], (nlohmann::json{HRC_E_NOT_FOUND}));
+  auto d = sink.NoticeOf(NoticeKind::kDiscarded);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->request, (RequestId{4, 0}));
+  EXPECT_EQ(d->detail["reason"], "expired");
+  EXPECT_EQ(sink.CompletionCount({4, 0}), 1u);  // exactly one completion
+  EXPECT_EQ((*host)->FailRequest({4, 0}, Outcome::kTimeout, "again", 0).code(),
+            Code::kNotFound);
+}
+
+TEST(PluginHost, UnknownRequestIdResultIsDiscardedAndReported) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(6, "a.complete_id", {{"seq", 999}, {"index", 3}})).ok());
+  auto c = sink.CompletionFor({6, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->result["rc"], HRC_E_NOT_FOUND);
+  auto d = sink.NoticeOf(NoticeKind::kDiscarded);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->request, (RequestId{999, 3}));
+  EXPECT_EQ(d->detail["reason"], "unknown");
+  EXPECT_NE(d->message.find("999.3"), std::string::npos);
+  EXPECT_EQ(sink.CompletionCount({999, 3}), 0u);
+}
+
+TEST(PluginHost, ResultForAnotherPluginsRequestIsRefused) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  dir.Copy(HRC_TP_B, "b.so", 0755);
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.routes = {{"common.ping", "test.a"}};
+  auto host = PluginHost::Create(o, &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  ASSERT_TRUE((*host)->Dispatch(Req(7, "b.never")).ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(8, "a.complete_id", {{"seq", 7}, {"index", 0}})).ok());
+  auto c = sink.CompletionFor({8, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->result["rc"], HRC_E_PERMISSION);
+  auto r = sink.NoticeOf(NoticeKind::kRefused);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->plugin_id, "test.a");
+  EXPECT_EQ(r->detail["owner"], "test.b");
+  EXPECT_EQ(sink.CompletionCount({7, 0}), 0u);  // b's request is still b's, still pending
+  EXPECT_EQ((*host)->pending(), 1u);
+}
+
+TEST(PluginHost, UndeclaredEventTypeIsRefusedAndSourceIsStamped) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(9, "a.propose", {{"type", "test.other"}})).ok());
+  EXPECT_EQ(sink.CompletionFor({9, 0})->result["rc"], HRC_E_PERMISSION);
+  auto r = sink.NoticeOf(NoticeKind::kRefused);
+  ASSERT_TRUE(r);
+  EXPECT_NE(r->message.find("test.other"), std::string::npos);
+
+  ASSERT_TRUE((*host)->Dispatch(Req(10, "a.propose", {{"type", "test.observed"},
+                                                     {"raw", "[1,2"}})).ok());
+  EXPECT_EQ(sink.CompletionFor({10, 0})->result["rc"], HRC_E_INVALID_ARGUMENT);
+
+  ASSERT_TRUE((*host)->Dispatch(Req(11, "a.propose", {{"type", "test.observed"},
+                                                     {"payload", {{"hand", "left"}}},
+                                                     {"vtime", 77}})).ok());
+  EXPECT_EQ(sink.CompletionFor({11, 0})->result["rc"], HRC_OK);
+  ASSERT_EQ(sink.proposals.size(), 1u);
+  EXPECT_EQ(sink.proposals[0].source, "test.a");
+  EXPECT_EQ(sink.proposals[0].event_type, "test.observed");
+  EXPECT_EQ(sink.proposals[0].payload, (nlohmann::json{{"hand", "left"}}));
+  EXPECT_EQ(sink.proposals[0].vtime, 77);
+}
+
+TEST(PluginHost, MalformedResultBecomesFailure) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(12, "a.bad_json")).ok());
+  auto c = sink.CompletionFor({12, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kFailure);
+  EXPECT_TRUE(c->by_host);
+  EXPECT_NE(c->result["error"].get<std::string>().find("malformed"), std::string::npos);
+  EXPECT_TRUE(sink.NoticeOf(NoticeKind::kMalformed));
+}
+
+TEST(PluginHost, WatchdogMarksHungPluginAndStopsDispatchAfterMaxHangs) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.hang_timeout = milliseconds(100);
+  o.watchdog_period = milliseconds(10);
+  o.max_hangs = 2;
+  auto host = PluginHost::Create(o, &sink);
+  ASSERT_TRUE(host.ok());
+
+  ASSERT_TRUE((*host)->Dispatch(Req(20, "a.hang")).ok());
+  auto c1 = sink.CompletionFor({20, 0});
+  ASSERT_TRUE(c1);
+  EXPECT_EQ(c1->outcome, Outcome::kFailure);
+  EXPECT_TRUE(c1->by_host);
+  EXPECT_NE(c1->result["error"].get<std::string>().find("hung"), std::string::npos);
+  ASSERT_TRUE(sink.NoticeOf(NoticeKind::kUnhealthy));
+  EXPECT_EQ((*host)->List()[0].health, "unhealthy");
+  EXPECT_EQ((*host)->List()[0].hangs, 1);
+  EXPECT_EQ((*host)->starts_in_flight(), 0u);  // a hung start no longer blocks quiescence
+
+  // Still dispatched to while unhealthy.
+  ASSERT_TRUE((*host)->Dispatch(Req(21, "a.echo")).ok());
+  EXPECT_EQ(sink.CompletionFor({21, 0})->outcome, Outcome::kOk);
+
+  ASSERT_TRUE((*host)->Dispatch(Req(22, "a.hang")).ok());
+  auto dis = sink.NoticeOf(NoticeKind::kDisabled);
+  ASSERT_TRUE(dis);
+  EXPECT_EQ(dis->plugin_id, "test.a");
+  ASSERT_TRUE(sink.CompletionFor({22, 0}));
+  EXPECT_EQ((*host)->List()[0].health, "disabled");
+
+  // Disabled: an action that would succeed now fails at once, made by the host.
+  ASSERT_TRUE((*host)->Dispatch(Req(23, "a.echo")).ok());
+  auto c3 = sink.CompletionFor({23, 0});
+  ASSERT_TRUE(c3);
+  EXPECT_EQ(c3->outcome, Outcome::kFailure);
+  EXPECT_TRUE(c3->by_host);
+  EXPECT_NE(c3->result["error"].get<std::string>().find("disabled"), std::string::npos);
+}
+
+TEST(PluginHost, WorldHooksPassThroughOnTheCallingThread) {
+  TempDir dir;
+  dir.Copy(HRC_TP_WORLD, "world.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  ASSERT_EQ((*host)->Worlds(), std::vector<std::string>{"test.world"});
+  EXPECT_EQ((*host)->Deliver("no.such", {}).code(), Code::kNotFound);
+
+  ASSERT_TRUE((*host)->Resume("test.world", 100, nlohmann::json::array({1, 2, 3})).ok());
+  sink.now = 100;
+  ASSERT_TRUE((*host)->Dispatch(Req(30, "w.wait", {{"delay", 400}})).ok());
+  // Synchronous start: scheduled already, nothing in flight, nothing answered yet.
+  EXPECT_EQ((*host)->starts_in_flight(), 0u);
+  EXPECT_EQ(sink.CompletionCount({30, 0}), 0u);
+  ASSERT_TRUE((*host)->Deliver("test.world", {{"tick_at", 300}}).ok());
+  EXPECT_EQ(*(*host)->NextTime("test.world"), std::optional<VTime>(300));
+  ASSERT_TRUE((*host)->Advance("test.world", 300).ok());
+  ASSERT_EQ(sink.proposals.size(), 1u);
+  EXPECT_EQ(sink.proposals[0].event_type, "test.tick");
+  EXPECT_EQ(sink.proposals[0].vtime, 300);
+  EXPECT_EQ(sink.proposals[0].source, "test.world");
+  EXPECT_EQ(*(*host)->NextTime("test.world"), std::optional<VTime>(500));
+  ASSERT_TRUE((*host)->Advance("test.world", 500).ok());
+  EXPECT_EQ(sink.CompletionFor({30, 0})->vtime, 500);
+  EXPECT_EQ(*(*host)->NextTime("test.world"), std::optional<VTime>());
+
+  ASSERT_TRUE((*host)->Dispatch(Req(31, "w.state")).ok());
+  auto s = sink.CompletionFor({31, 0});
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->result["delivered"], 1);
+  EXPECT_EQ(s->result["resumed_last"], 100);
+  EXPECT_EQ(s->result["resumed_events"], 3);
+}
+
+}  // namespace
+}  // namespace hrc::host

@@ -15,6 +15,12 @@ if(TARGET hrcctl)
   target_link_libraries(hrcctl PRIVATE hrc_alloc)
 endif()
 
-hrc_test(alloc_test
-  SOURCES capability_test.cc workload_test.cc decide_test.cc planner_test.cc sim_test.cc
-  LIBS hrc_alloc TIMEOUT 120)
+set(_alloc_tests)
+foreach(t capability workload decide planner sim)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.cc)
+    list(APPEND _alloc_tests ${t}_test.cc)
+  endif()
+endforeach()
+if(_alloc_tests)
+  hrc_test(alloc_test SOURCES ${_alloc_tests} LIBS hrc_alloc TIMEOUT 120)
+endif()

@@ -62,6 +62,15 @@ class PrintingSink final : public hrc::host::HostSink {
   std::optional<hrc::host::Outcome> done_;  // guarded by mu_
 };
 
+// For the first, id-discovering load: says nothing.
+class QuietSink final : public hrc::host::HostSink {
+ public:
+  void OnProposal(hrc::host::Proposal) override {}
+  void OnCompletion(hrc::host::Completion) override {}
+  void OnHostNotice(hrc::host::Notice) override {}
+  hrc::host::VTime NowVtime() const override { return 0; }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,7 +102,8 @@ int main(int argc, char** argv) {
   PrintingSink sink;
   // Config goes to every plugin: ids are only known after loading, so load twice.
   {
-    auto probe = hrc::host::PluginHost::Create(opt, &sink);
+    QuietSink quiet;
+    auto probe = hrc::host::PluginHost::Create(opt, &quiet);
     if (!probe.ok()) {
       std::fprintf(stderr, "refused: %s\n", probe.status().ToString().c_str());
       return 2;
@@ -112,6 +122,21 @@ int main(int argc, char** argv) {
   if (!s.ok()) {
     std::fprintf(stderr, "dispatch: %s\n", s.ToString().c_str());
     return 2;
+  }
+  // A world answers only when virtual time advances: step it like the core would.
+  for (int step = 0; step < 1000 && !sink.Wait(std::chrono::milliseconds(0)); ++step) {
+    std::optional<hrc::host::VTime> next;
+    std::string who;
+    for (const auto& w : (*host)->Worlds()) {
+      auto t = (*host)->NextTime(w);
+      if (t.ok() && t->has_value() && (!next || **t < *next)) {
+        next = **t;
+        who = w;
+      }
+    }
+    if (!next) break;
+    std::printf("advance   %s to %lld\n", who.c_str(), static_cast<long long>(*next));
+    (void)(*host)->Advance(who, *next);
   }
   auto outcome = sink.Wait(std::chrono::milliseconds(timeout_ms));
   if (!outcome) {

@@ -1,0 +1,192 @@
+// daemon/core/replay.cc — Fold() and Replay(): see replay.h.
+#include "daemon/core/replay.h"
+
+namespace hrc::core {
+
+model::Input ToModelInput(const InputEvent& e, uint64_t seq) {
+  model::Input in;
+  in.seq = seq;
+  in.vtime_ns = e.vtime;
+  in.name = e.name;
+  switch (e.type) {
+    case rt::kActionResult:
+      in.kind = model::InputKind::kActionResult;
+      in.request_id = {e.request.seq, e.request.index};
+      in.outcome = e.outcome == "ok"        ? model::Outcome::kOk
+                   : e.outcome == "timeout" ? model::Outcome::kTimeout
+                                            : model::Outcome::kFailure;
+      in.fields = e.result;
+      break;
+    case rt::kTimerFired:
+      in.kind = model::InputKind::kTimer;
+      in.request_id = {e.request.seq, e.request.index};
+      in.fields = nlohmann::json::object();
+      break;
+    case rt::kHumanSignal:
+      in.kind = model::InputKind::kHumanSignal;
+      in.fields = e.args;
+      break;
+    case rt::kObservation:
+      in.kind = model::InputKind::kObservation;
+      in.fields = e.args;
+      break;
+    default:
+      in.kind = model::InputKind::kOperator;
+      in.fields = e.args;
+      break;
+  }
+  return in;
+}
+
+model::Input StartInput(uint64_t seq, int64_t vtime) {
+  model::Input in;
+  in.kind = model::InputKind::kStart;
+  in.seq = seq;
+  in.vtime_ns = vtime;
+  in.fields = nlohmann::json::object();
+  return in;
+}
+
+StepRecord Fold(const model::Model& m, model::State* state, const model::Input& input,
+                model::StepResult* scratch) {
+  scratch->Clear();
+  model::StepInPlace(m, state, input, scratch);
+  StepRecord s;
+  s.input_seq = input.seq;
+  s.vtime = input.vtime_ns;
+  s.body = model::StepResultToJson(m, *scratch);
+  s.state_hash = model::StateHash(m, *state);
+  s.active = model::ActiveStates(m, *state);
+  return s;
+}
+
+nlohmann::json StateJson(const model::Model& m, const model::State& s, uint64_t seq) {
+  return {{"seq", seq}, {"hash", model::StateHash(m, s)}, {"state", model::StateToJson(m, s)}};
+}
+
+Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options) {
+  ReplayReport rep;
+  std::shared_ptr<const model::Model> what_if;
+  if (!options.model_file.empty()) {
+    auto m = model::LoadModelFile(options.model_file);
+    if (!m.ok()) return m.status().Prefixed("--model " + options.model_file);
+    what_if = *m;
+  }
+  std::shared_ptr<const model::Model> m;
+  model::State state;
+  model::StepResult scratch;
+  std::optional<nlohmann::json> expected;  // the step record the last input must produce
+  uint64_t expected_for = 0;
+  nlohmann::json state_before;
+  uint64_t state_seq = 0;
+
+  store::Record r;
+  while (true) {
+    auto more = next(&r);
+    if (!more.ok()) return more.status();
+    if (!*more) break;
+    ++rep.records;
+    rep.last_seq = r.seq;
+    if (options.until && r.seq > *options.until) break;
+    auto payload = Decode(r.payload, r.type, r.seq);
+    if (!payload.ok()) return payload.status();
+    const RecordClass cls = ClassOf(r.type);
+
+    if (expected && r.type != rt::kStep) {
+      Divergence d;
+      d.seq = r.seq;
+      d.field = "(missing step)";
+      d.recorded = CanonicalForDump(r.type, *payload);
+      d.recomputed = *expected;
+      d.state_before = state_before;
+      d.message = "seq " + std::to_string(r.seq) + ": expected the step record of input " +
+                  std::to_string(expected_for) + ", found a " + std::string(TypeName(r.type)) +
+                  " record";
+      rep.divergence = d;
+      break;
+    }
+
+    if (r.type == rt::kRunStart || cls == RecordClass::kInput) {
+      model::Input in;
+      if (r.type == rt::kRunStart) {
+        auto rs = RunStartFromJson(*payload, r.seq);
+        if (!rs.ok()) return rs.status();
+        ++rep.runs;
+        if (what_if) {
+          m = what_if;
+        } else {
+          auto lm = model::LoadModelText(rs->model_text, "run_start@" + std::to_string(r.seq));
+          if (!lm.ok()) return lm.status().Prefixed("seq " + std::to_string(r.seq) +
+                                                    ": the recorded model does not load");
+          m = *lm;
+        }
+        state = model::InitialState(*m);
+        in = StartInput(r.seq, rs->vtime);
+      } else {
+        if (m == nullptr) {
+          return InvalidArgument("seq " + std::to_string(r.seq) + ": " +
+                                 std::string(TypeName(r.type)) + " before any run_start");
+        }
+        auto e = InputFromJson(r.type, *payload, r.seq);
+        if (!e.ok()) return e.status();
+        in = ToModelInput(*e, r.seq);
+      }
+      state_before = StateJson(*m, state, state_seq);
+      StepRecord s = Fold(*m, &state, in, &scratch);
+      state_seq = r.seq;
+      ++rep.inputs;
+      expected = ToJson(s);
+      expected_for = r.seq;
+      rep.state_hash = s.state_hash;
+    } else if (r.type == rt::kStep) {
+      if (!expected) {
+        Divergence d;
+        d.seq = r.seq;
+        d.field = "(unexpected step)";
+        d.recorded = *payload;
+        d.state_before = m ? StateJson(*m, state, state_seq) : nlohmann::json();
+        d.message = "seq " + std::to_string(r.seq) + ": a step record that follows no input";
+        rep.divergence = d;
+        break;
+      }
+      std::string diff = FirstDifference(*payload, *expected);
+      ++rep.steps_checked;
+      if (!diff.empty()) {
+        Divergence d;
+        d.seq = r.seq;
+        d.field = diff;
+        bool whole = diff.front() == '(';
+        d.recorded = whole ? *payload : payload->value(diff, nlohmann::json());
+        d.recomputed = whole ? *expected : expected->value(diff, nlohmann::json());
+        d.state_before = state_before;
+        d.message = "seq " + std::to_string(r.seq) + " (step of input " +
+                    std::to_string(expected_for) + "): field '" + diff + "' differs";
+        rep.divergence = d;
+        expected.reset();
+        break;
+      }
+      expected.reset();
+      state_seq = r.seq;
+    }
+    if (options.until && r.seq == *options.until) break;
+  }
+  if (m) {
+    rep.state = StateJson(*m, state, state_seq);
+    rep.state_hash = model::StateHash(*m, state);
+  }
+  return rep;
+}
+
+Result<ReplayReport> ReplayDir(const std::string& dir, const ReplayOptions& options) {
+  store::Options so;
+  so.dir = dir;
+  so.read_only = true;
+  auto st = store::Store::Open(so);
+  if (!st.ok()) return st.status().Prefixed("opening " + dir);
+  auto reader = (*st)->ReadFrom(1);
+  if (!reader.ok()) return reader.status();
+  store::Reader* rd = reader->get();
+  return Replay([rd](store::Record* r) { return rd->Next(r); }, options);
+}
+
+}  // namespace hrc::core

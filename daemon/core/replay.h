@@ -1,0 +1,84 @@
+// daemon/core/replay.h — the fold, shared by the core loop and replay.
+//
+// Fold() is the pure step the daemon applies to every input (and to each
+// run_start, which the model reads as its start input): it calls the model
+// engine and builds the derived step record (docs/events.md). Replay() folds a
+// recorded log again under the RECORDED model of each run start (or another
+// model, for a what-if), recomputes every step record and compares it field by
+// field in canonical encoding with the recorded one; the first divergence is
+// reported with its seq, both values and the state before it.
+//
+// Thread: pure functions; Replay reads through the callback it is given.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "daemon/core/events.h"
+#include "daemon/model/model.h"
+#include "hrc/status.hpp"
+#include "store/store.h"
+
+namespace hrc::core {
+
+// The model input for a recorded input event at `seq`.
+model::Input ToModelInput(const InputEvent& e, uint64_t seq);
+// The start input folded for a run_start record at `seq`.
+model::Input StartInput(uint64_t seq, int64_t vtime);
+
+// Steps `*state` by `input` and returns the step record for it. `scratch` is
+// reused between calls. Pure.
+StepRecord Fold(const model::Model& m, model::State* state, const model::Input& input,
+                model::StepResult* scratch);
+
+// The published form of a state: {"seq", "hash", "state": StateToJson(...)}.
+nlohmann::json StateJson(const model::Model& m, const model::State& s, uint64_t seq);
+
+// A hook to re-run a pure plugin (allocation) on a recorded request and return
+// its answer, or nullopt when the action is not a pure plugin's. Replay diffs
+// the answer with the recorded result. Default: none (ALLOC's plugin plugs in).
+using PureRerun = std::function<std::optional<nlohmann::json>(
+    const std::string& action, const nlohmann::json& args)>;
+
+struct ReplayOptions {
+  std::optional<uint64_t> until;           // stop after this seq and report the state
+  std::string model_file;                  // what-if: fold under this model instead
+  PureRerun pure_rerun;                    // Default: none. NOT YET CALLED: reserved
+                                           // for the allocation plugin (issue 5)
+};
+
+struct Divergence {
+  uint64_t seq = 0;           // the recorded record that differs
+  std::string field;          // first differing top-level field, e.g. "requests"
+  nlohmann::json recorded;    // its recorded value (the whole record if no field)
+  nlohmann::json recomputed;  // and what the fold gives
+  nlohmann::json state_before;  // StateJson before the input
+  std::string message;        // one line for people
+};
+
+struct ReplayReport {
+  uint64_t records = 0;
+  uint64_t inputs = 0;       // inputs and run starts folded
+  uint64_t steps_checked = 0;
+  uint64_t last_seq = 0;
+  uint64_t runs = 0;
+  std::optional<Divergence> divergence;  // the first one; replay stops there
+  nlohmann::json state;      // StateJson after the last folded record (or at --until)
+  std::string state_hash;
+};
+
+// Reads records in order with `next` (false = end). kInvalidArgument /
+// kDataLoss on records it cannot decode (naming the seq), a divergence is not an
+// error: it is in the report.
+using NextRecord = std::function<Result<bool>(store::Record*)>;
+Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options);
+
+// Replay of a data directory, opened read-only (works beside a live daemon).
+Result<ReplayReport> ReplayDir(const std::string& dir, const ReplayOptions& options);
+
+}  // namespace hrc::core

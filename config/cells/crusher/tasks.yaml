@@ -53,7 +53,7 @@ tasks:
       requires: {precision_mm: 2.0}
     - {kind: release, object: shaft}
   instruction: Take the shaft and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 4.0, robot: 5.2}
   ergonomics: p_low_reach
 - id: T2
   name: Pick and place blade 1
@@ -76,7 +76,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: blade_1}
   instruction: Take the blade 1 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.5, robot: 3.1}
   ergonomics: p_fine_bent
 - id: T3
   name: Pick and place spacer 1
@@ -99,7 +99,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: spacer_1}
   instruction: Take the spacer 1 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.0, robot: 2.7}
   ergonomics: p_fine_bent
 - id: T4
   name: Pick and place blade 2
@@ -122,7 +122,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: blade_2}
   instruction: Take the blade 2 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.5, robot: 3.1}
   ergonomics: p_fine_bent
 - id: T5
   name: Pick and place spacer 2
@@ -145,7 +145,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: spacer_2}
   instruction: Take the spacer 2 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.0, robot: 2.7}
   ergonomics: p_fine_bent
 - id: T6
   name: Pick and place blade 3
@@ -168,7 +168,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: blade_3}
   instruction: Take the blade 3 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.5, robot: 3.1}
   ergonomics: p_fine_bent
 - id: T7
   name: Pick and place spacer 3
@@ -191,7 +191,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: spacer_3}
   instruction: Take the spacer 3 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.0, robot: 2.7}
   ergonomics: p_fine_bent
 - id: T8
   name: Pick and place blade 4
@@ -214,7 +214,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: blade_4}
   instruction: Take the blade 4 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.5, robot: 3.1}
   ergonomics: p_fine_bent
 - id: T9
   name: Pick and place spacer 4
@@ -237,7 +237,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: spacer_4}
   instruction: Take the spacer 4 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.0, robot: 2.7}
   ergonomics: p_fine_bent
 - id: T10
   name: Pick and place blade 5
@@ -260,7 +260,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: blade_5}
   instruction: Take the blade 5 and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.5, robot: 3.1}
   ergonomics: p_fine_bent
 - id: T11
   name: Pick and place left side plate
@@ -283,7 +283,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: shaft_side_plate}
   instruction: Take the shaft side plate and place it on the shaft in the shaft tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 4.0, robot: 3.6}
   ergonomics: p_fine_bent
 - id: T12
   name: Pick and screw nut
@@ -309,7 +309,7 @@ tasks:
       target: shaft_tray
       requires: {tool: screwdriver, force_n: 20.0}
   instruction: Pick and screw nut with the screwdriver (on the shaft in the shaft tray).
-  duration_s: {human: 10.0, robot: null}
+  duration_s: {human: 6.0, robot: null}
   ergonomics: p_screw_bent
 - id: T13
   name: Pick and place case
@@ -332,7 +332,7 @@ tasks:
       requires: {precision_mm: 3.0}
     - {kind: release, object: case}
   instruction: Take the case and place it in the case on the fixture.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 4.0, robot: 3.6}
   ergonomics: p_low_reach
 - id: T14
   name: Pick and place assembled shaft
@@ -355,7 +355,7 @@ tasks:
       requires: {precision_mm: 1.0}
     - {kind: release, object: assembled_shaft}
   instruction: Take the assembled shaft and place it in the case on the fixture.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 5.0, robot: 4.5}
   ergonomics: p_lift_bent
 - id: T15
   name: Pick and place left side plate
@@ -378,7 +378,7 @@ tasks:
       requires: {precision_mm: 1.0}
     - {kind: release, object: left_side_plate}
   instruction: Take the left side plate and place it on the left side of the case.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 4.5, robot: 6.8}
   ergonomics: p_lift_bent
 - id: T16
   name: Screw left side plate
@@ -398,12 +398,12 @@ tasks:
       target: case_left
       requires: {tool: screwdriver, force_n: 20.0}
   instruction: Screw left side plate with the screwdriver (on the left side of the case).
-  duration_s: {human: 10.0, robot: null}
+  duration_s: {human: 9.0, robot: null}
   ergonomics: p_screw_side
 - id: T17
   name: Pick and place right side plate
   branch: shaft
-  after: [T16]
+  after: [T14]
   human_only: false
   human_only_reason: ''
   subtasks:
@@ -421,7 +421,7 @@ tasks:
       requires: {precision_mm: 1.0}
     - {kind: release, object: right_side_plate}
   instruction: Take the right side plate and place it on the right side of the case.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 4.5, robot: 4.0}
   ergonomics: p_lift_bent
 - id: T18
   name: Screw right side plate
@@ -441,7 +441,7 @@ tasks:
       target: case_right
       requires: {tool: screwdriver, force_n: 20.0}
   instruction: Screw right side plate with the screwdriver (on the right side of the case).
-  duration_s: {human: 10.0, robot: null}
+  duration_s: {human: 9.0, robot: null}
   ergonomics: p_screw_side
 - id: T19
   name: Pick and place motor
@@ -464,7 +464,7 @@ tasks:
       requires: {precision_mm: 2.0}
     - {kind: release, object: motor}
   instruction: Take the motor and place it on the motor in the motor tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 5.0, robot: 7.5}
   ergonomics: p_lift_bent
 - id: T20
   name: Pick and place motor attachment
@@ -487,7 +487,7 @@ tasks:
       requires: {precision_mm: 1.0}
     - {kind: release, object: motor_attachment}
   instruction: Take the motor attachment and place it on the motor in the motor tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 5.0, robot: 4.5}
   ergonomics: p_overhead
 - id: T21
   name: Screw motor attachment
@@ -507,7 +507,7 @@ tasks:
       target: motor_tray
       requires: {tool: screwdriver, force_n: 20.0}
   instruction: Screw motor attachment with the screwdriver (on the motor in the motor tray).
-  duration_s: {human: 10.0, robot: null}
+  duration_s: {human: 8.0, robot: null}
   ergonomics: p_screw_bent
 - id: T22
   name: Pick and place motor coupler
@@ -530,7 +530,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: motor_coupler}
   instruction: Take the motor coupler and place it on the motor in the motor tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.5, robot: 3.1}
   ergonomics: p_fine_bent
 - id: T23
   name: Screw motor coupler
@@ -550,7 +550,7 @@ tasks:
       target: motor_tray
       requires: {tool: screwdriver, force_n: 20.0}
   instruction: Screw motor coupler with the screwdriver (on the motor in the motor tray).
-  duration_s: {human: 10.0, robot: null}
+  duration_s: {human: 7.0, robot: null}
   ergonomics: p_screw_bent
 - id: T24
   name: Pick and place shaft coupler
@@ -573,7 +573,7 @@ tasks:
       requires: {precision_mm: 0.5}
     - {kind: release, object: shaft_coupler}
   instruction: Take the shaft coupler and place it on the motor in the motor tray.
-  duration_s: {human: 5.0, robot: 7.0}
+  duration_s: {human: 3.5, robot: 3.1}
   ergonomics: p_fine_bent
 - id: T25
   name: Screw shaft coupler
@@ -593,12 +593,12 @@ tasks:
       target: motor_tray
       requires: {tool: screwdriver, force_n: 20.0}
   instruction: Screw shaft coupler with the screwdriver (on the motor in the motor tray).
-  duration_s: {human: 10.0, robot: null}
+  duration_s: {human: 7.0, robot: null}
   ergonomics: p_screw_bent
 - id: T26
   name: Pick and place assembled motor
   branch: final
-  after: [T18, T25]
+  after: [T16, T18, T25]
   human_only: true
   human_only_reason: 'sub-assembly manipulation: the assembled motor has no grasp feature for the Panda
     parallel gripper and is not on a kitting tray (paper Sec. IV)'
@@ -617,7 +617,7 @@ tasks:
       requires: {precision_mm: 1.0}
     - {kind: release, object: assembled_motor}
   instruction: Take the assembled motor and place it in the case on the fixture.
-  duration_s: {human: 5.0, robot: null}
+  duration_s: {human: 6.0, robot: null}
   ergonomics: p_lift_twist
 - id: T27
   name: Connect motor to shaft
@@ -638,7 +638,7 @@ tasks:
       target: case_fixture
       requires: {gripper: two_hand, force_n: 40.0}
   instruction: 'Connect motor to shaft: push the assembled motor onto the shaft coupler until it seats.'
-  duration_s: {human: 6.0, robot: null}
+  duration_s: {human: 5.0, robot: null}
   ergonomics: p_lift_twist
 - id: T28
   name: Screw motor to shaft
@@ -658,6 +658,6 @@ tasks:
       target: case_fixture
       requires: {tool: screwdriver, force_n: 20.0}
   instruction: Screw motor to shaft with the screwdriver (in the case on the fixture).
-  duration_s: {human: 10.0, robot: null}
+  duration_s: {human: 8.0, robot: null}
   ergonomics: p_screw_side
 

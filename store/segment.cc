@@ -129,6 +129,9 @@ SegmentScan ScanSegment(std::span<const uint8_t> b, const SegmentHeader& h, uint
         s.damage += " (" + std::to_string(Get32(rest.data())) + " > " +
                     std::to_string(max_payload) + ")";
       }
+      // A header whose CRC holds but whose fields are invalid was written that way.
+      valid_header_wrong_seq =
+          e == DecodeError::kKind || e == DecodeError::kReserved || e == DecodeError::kTooLong;
       break;
     }
     if (on_record) on_record(rh, PayloadOf(rest, rh), off);
@@ -153,7 +156,7 @@ SegmentScan ScanSegment(std::span<const uint8_t> b, const SegmentHeader& h, uint
   }
   if (valid_header_wrong_seq) {
     s.corrupt = true;
-    s.why_corrupt = "a whole record with the wrong seq cannot come from a crash";
+    s.why_corrupt = "a record header with a valid CRC but wrong contents cannot come from a crash";
     return s;
   }
   // Is any record after the damage one that was written after seq `expect` was durable?

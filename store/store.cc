@@ -141,6 +141,9 @@ class StoreImpl final : public Store {
     return FindLatestSnapshot(fs_, options_.dir + "/snap", key, log_id_, durable_seq());
   }
   Health health() const override { return writer_ ? writer_->health() : Health{}; }
+  Stats stats() const override {
+    return writer_ ? Stats{writer_->syncs(), writer_->synced_events()} : Stats{};
+  }
   const LogId& log_id() const override { return log_id_; }
   const RecoveryReport& recovery() const override { return report_; }
 

@@ -106,6 +106,12 @@ struct RecoveryReport {
   std::vector<std::string> removed_temp;  // stray temp files removed (paths relative to dir)
 };
 
+// Counters for benchmarks and `daemon.status`.
+struct Stats {
+  uint64_t syncs = 0;          // fdatasyncs completed by the writer
+  uint64_t synced_events = 0;  // events they covered (synced_events / syncs = group size)
+};
+
 struct Snapshot {
   std::string key;                      // caller's key (model hash, schema, daemon version)
   uint64_t seq = 0;                     // the state covers records 1..seq
@@ -179,6 +185,7 @@ class Store {
   virtual Result<std::optional<Snapshot>> LatestSnapshot(std::string_view key) = 0;
 
   virtual Health health() const = 0;           // [thread-safe]
+  virtual Stats stats() const = 0;             // [thread-safe]
   virtual const LogId& log_id() const = 0;      // fixed at open [thread-safe]
   virtual const RecoveryReport& recovery() const = 0;  // fixed at open [thread-safe]
 

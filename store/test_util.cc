@@ -11,9 +11,11 @@
 
 namespace hrc::store::testing {
 
-TempDir::TempDir() {
+TempDir::TempDir(bool fast) {
   const char* base = std::getenv("TMPDIR");
-  std::string tmpl = std::string(base ? base : "/tmp") + "/hrc_store_XXXXXX";
+  std::string root = base ? base : "/tmp";
+  if (fast && ::access("/dev/shm", W_OK) == 0) root = "/dev/shm";
+  std::string tmpl = root + "/hrc_store_XXXXXX";
   char* p = ::mkdtemp(tmpl.data());
   if (p == nullptr) std::abort();
   path_ = p;

@@ -12,9 +12,11 @@
 namespace hrc::store::testing {
 
 // A fresh directory under $TMPDIR (or /tmp), removed by the destructor.
+// Memory-backed (/dev/shm, where fsync costs nothing) when `fast` and available:
+// for sweeps that edit bytes on disk and do not depend on the disk's durability.
 class TempDir {
  public:
-  TempDir();
+  explicit TempDir(bool fast = false);
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
   TempDir(TempDir&&) = delete;
@@ -31,6 +33,14 @@ Options SmallOptions(const std::string& dir, FileSystem* fs = nullptr);
 
 // Deterministic payload for seq (length `len`), so a read-back can be checked.
 std::string PayloadFor(uint64_t seq, size_t len);
+
+// Payload of seq in crash_loop_test: shared by the child and the checking parent.
+inline std::string CrashPayload(uint64_t seq) {
+  std::string p;
+  std::string d = std::to_string(seq) + ";";
+  while (p.size() < 8 + seq % 97) p += d;
+  return p;
+}
 
 // Appends n events (payload PayloadFor(seq, len)), one Append+WaitDurable each.
 void AppendN(Store* s, int n, size_t len);

@@ -130,6 +130,7 @@ void Writer::Run() {
           if (!err.ok()) break;
           synced_before = written;
           std::lock_guard<std::mutex> g(mu_);
+          synced_events_ += written - synced_;
           synced_ = durable_ = written;
           ++syncs_;
           durable_cv_.notify_all();

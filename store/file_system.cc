@@ -216,6 +216,7 @@ struct MemFileSystem::Node {
   std::string data;          // current contents
   std::string durable;       // contents as of the last Sync
   std::set<uint64_t> dirty;  // 512-byte sectors written since the last Sync
+  std::vector<bool> touched; // bytes written since the last Sync
 };
 
 struct MemFileSystem::DirOp {
@@ -237,6 +238,8 @@ class MemFileSystem::MemFile final : public File {
     std::memcpy(node_->data.data() + off, data, n);
     if (n > 0) {
       for (uint64_t s = off / 512; s <= (off + n - 1) / 512; ++s) node_->dirty.insert(s);
+      if (node_->touched.size() < off + n) node_->touched.resize(off + n, false);
+      for (uint64_t i = off; i < off + n; ++i) node_->touched[i] = true;
     }
     return Status::Ok();
   }
@@ -253,6 +256,7 @@ class MemFileSystem::MemFile final : public File {
     HRC_RETURN_IF_ERROR(fs_->Enter(Op::kSync, true));
     node_->durable = node_->data;
     node_->dirty.clear();
+    node_->touched.clear();
     return Status::Ok();
   }
   Status Allocate(uint64_t size) override {
@@ -449,21 +453,29 @@ void MemFileSystem::PowerLoss(uint64_t seed) {
       uint64_t b = s * 512;
       if (b >= len) continue;
       uint64_t e = std::min<uint64_t>(b + 512, len);
+      // A lost sector loses what was written to it since the sync; bytes it held
+      // that were already synced keep their value (fdatasync is not undone).
+      auto written = [&](uint64_t i) { return i < node->touched.size() && node->touched[i]; };
       switch (rng() % 3) {
         case 0:  // survives
           for (uint64_t i = b; i < e; ++i) next[i] = i < node->data.size() ? node->data[i] : 0;
           break;
         case 1:
-          for (uint64_t i = b; i < e; ++i) next[i] = 0;
+          for (uint64_t i = b; i < e; ++i) {
+            if (written(i)) next[i] = 0;
+          }
           break;
         default:
-          for (uint64_t i = b; i < e; ++i) next[i] = static_cast<char>(rng() & 0xFF);
+          for (uint64_t i = b; i < e; ++i) {
+            if (written(i)) next[i] = static_cast<char>(rng() & 0xFF);
+          }
           break;
       }
     }
     node->data = next;
     node->durable = next;
     node->dirty.clear();
+    node->touched.clear();
   }
   entries_ = durable_entries_;
   locks_.clear();
@@ -486,6 +498,7 @@ void MemFileSystem::Poke(const std::string& path, const std::string& contents) {
   node->data = contents;
   node->durable = contents;
   node->dirty.clear();
+  node->touched.clear();
   durable_entries_[path] = node;
 }
 

@@ -93,8 +93,9 @@ Status WriteFileAtomic(FileSystem* fs, const std::string& dir, const std::string
 // In-memory file system with fault injection (tests only, but built into the
 // library so tests in other folders can use it). The model of a crash:
 // - data written since the file's last Sync is volatile: at PowerLoss each
-//   512-byte sector of it independently survives, becomes zeros or garbage, and
-//   a size change may revert;
+//   512-byte sector of it independently survives or loses the bytes written to
+//   it since the sync (they become zeros or garbage; bytes the sector held that
+//   were already synced keep their value), and a size change may revert;
 // - creates, renames and removes are volatile until SyncDir of their directory:
 //   at PowerLoss a random prefix of each directory's pending operations survives.
 // [thread-safe]

@@ -61,8 +61,9 @@ std::optional<uint64_t> ParseSegmentName(std::string_view name) {
   for (size_t i = 0; i < 20; ++i) {
     char c = name[i];
     if (c < '0' || c > '9') return std::nullopt;
-    if (v > (UINT64_MAX - 9) / 10) return std::nullopt;
-    v = v * 10 + static_cast<uint64_t>(c - '0');
+    uint64_t d = static_cast<uint64_t>(c - '0');
+    if (v > (UINT64_MAX - d) / 10) return std::nullopt;
+    v = v * 10 + d;
   }
   return v;
 }

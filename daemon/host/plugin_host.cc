@@ -99,6 +99,19 @@ Result<std::vector<std::string>> ReadList(const char* const* list, const std::st
   return out;
 }
 
+// A routing rule: an exact action name, or a prefix ending in '.' or '*'
+// ("perception." and "perception.*" both match "perception.track_hands").
+bool RuleIsPrefix(const std::string& rule) {
+  return !rule.empty() && (rule.back() == '.' || rule.back() == '*');
+}
+std::string RulePrefix(const std::string& rule) {
+  return rule.back() == '*' ? rule.substr(0, rule.size() - 1) : rule;
+}
+bool RuleMatches(const std::string& rule, const std::string& action) {
+  if (!RuleIsPrefix(rule)) return rule == action;
+  return action.rfind(RulePrefix(rule), 0) == 0;
+}
+
 bool KnownKind(std::string_view k) {
   return k == HRC_KIND_PERCEPTION || k == HRC_KIND_ALLOCATION || k == HRC_KIND_MOTION ||
          k == HRC_KIND_SPEECH || k == HRC_KIND_WORLD;
@@ -476,10 +489,8 @@ Status PluginHost::Impl::CheckRoutes() const {
                       "', which is not loaded from the plugin directories");
     }
     const Loaded& p = **it;
-    bool prefix = !action.empty() && action.back() == '.';
-    bool offers = prefix ? std::any_of(p.actions.begin(), p.actions.end(),
-                                       [&](const std::string& a) { return a.rfind(action, 0) == 0; })
-                         : p.actions.count(action) != 0;
+    bool offers = std::any_of(p.actions.begin(), p.actions.end(),
+                              [&](const std::string& a) { return RuleMatches(action, a); });
     if (!offers) {
       return InvalidArgument("route '" + action + "' names plugin '" + id + "' (" + p.info.file +
                              "), which offers no such action");
@@ -494,7 +505,7 @@ Status PluginHost::Impl::CheckRoutes() const {
     bool routed = false;
     for (const auto& [r, id] : options_.routes) {
       (void)id;
-      if (r == action || (!r.empty() && r.back() == '.' && action.rfind(r, 0) == 0)) routed = true;
+      if (RuleMatches(r, action)) routed = true;
     }
     if (!routed) {
       return FailedPrecondition("action '" + action + "' is offered by plugins '" + ids[0] +
@@ -509,10 +520,11 @@ Result<size_t> PluginHost::Impl::RouteIndex(const std::string& action) const {
   const std::string* best = nullptr;
   size_t best_len = 0;
   for (const auto& [r, id] : options_.routes) {
-    bool match = r == action || (!r.empty() && r.back() == '.' && action.rfind(r, 0) == 0);
-    if (match && (best == nullptr || r.size() > best_len)) {
+    // Longest match wins; an exact name beats any prefix of the same length.
+    size_t len = RuleIsPrefix(r) ? RulePrefix(r).size() : r.size() + 1;
+    if (RuleMatches(r, action) && (best == nullptr || len > best_len)) {
       best = &id;
-      best_len = r.size();
+      best_len = len;
     }
   }
   if (best != nullptr) {

@@ -112,8 +112,8 @@ struct HostOptions {
   std::vector<std::filesystem::path> plugin_files;
   // Plugin id → its config section (a JSON object). Default: {} for each.
   std::map<std::string, nlohmann::json> plugin_config;
-  // Action name, or prefix ending in '.' ("perception."), → plugin id. The longest
-  // match wins. An action no route names goes to the only loaded plugin offering it;
+  // Action name, or prefix ending in '.' or '*' ("perception.", "perception.*"), →
+  // plugin id (the cell's `actions:`). The longest match wins. An action no route names goes to the only loaded plugin offering it;
   // two offering it without a route is a config error. Default: empty.
   std::map<std::string, std::string> routes;
   // Worker threads for start_action calls. Default: 4.

@@ -237,7 +237,7 @@ TEST(PluginHost, RoutesByLongestPrefixAndRefusesAmbiguity) {
   }
   RecordingSink sink;
   HostOptions o = Opts(dir);
-  o.routes = {{"common.", "test.a"}, {"common.ping", "test.b"}};
+  o.routes = {{"common.", "test.a"}, {"common.ping", "test.b"}, {"b.*", "test.b"}};
   auto host = PluginHost::Create(o, &sink);
   ASSERT_TRUE(host.ok()) << host.status().ToString();
   EXPECT_EQ(*(*host)->Route("common.ping"), "test.b");  // exact beats prefix

@@ -219,6 +219,7 @@ Result<Request> RequestFromJson(const json& j) {
     HRC_ASSIGN(s.eq5_peak, Num(w, "eq5_peak", "workload_state", 0));
     HRC_ASSIGN(s.time_over_eq5_s, Num(w, "time_over_eq5_s", "workload_state", 0));
     HRC_ASSIGN(s.time_over_excess_s, Num(w, "time_over_excess_s", "workload_state", 0));
+    HRC_ASSIGN(s.excess_violation, Num(w, "excess_violation", "workload_state", 0));
     if (s.elapsed_s < 0 || s.excess < 0) return Bad("workload_state: elapsed_s and excess must be >= 0");
   }
   if (j.contains("budget")) {
@@ -269,7 +270,8 @@ json ToJson(const Request& r) {
   j["workload_state"] = {{"elapsed_s", s.elapsed_s},           {"eq5_integral", s.eq5_integral},
                          {"excess", s.excess},                 {"peak_excess", s.peak_excess},
                          {"eq5_peak", s.eq5_peak},             {"time_over_eq5_s", s.time_over_eq5_s},
-                         {"time_over_excess_s", s.time_over_excess_s}};
+                         {"time_over_excess_s", s.time_over_excess_s},
+                         {"excess_violation", s.excess_violation}};
   j["budget"] = {{"iterations", r.budget.iterations}, {"kick_after", r.budget.kick_after},
                  {"kick_size", r.budget.kick_size}};
   if (r.incumbent) j["incumbent"] = PlanJson(*r.incumbent);

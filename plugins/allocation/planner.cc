@@ -311,7 +311,7 @@ Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b
   };
   for (int it = 0; it < b.iterations; ++it) {
     Encoding cand = cur;
-    const uint32_t move = rng.Below(3);
+    const uint32_t move = rng.Below(4);
     bool changed = false;
     if (move == 0 && !flexible.empty()) {  // flip
       int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
@@ -325,10 +325,15 @@ Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b
         std::swap(cand.assign[i], cand.assign[j]);
         changed = true;
       }
-    } else if (p.n >= 2) {  // shift one task within its precedence window
+    } else if (p.n >= 2) {  // shift one task within its precedence window (move 3: and flip it)
       for (int k = 0; k < p.n; ++k) pos[cand.order[k]] = k;
-      int k = static_cast<int>(rng.Below(static_cast<uint32_t>(p.n)));
-      int i = cand.order[k];
+      int i = cand.order[rng.Below(static_cast<uint32_t>(p.n))];
+      if (move == 3 && !flexible.empty()) {
+        i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+        int a = capable_other(i, cand.assign[i]);
+        if (a >= 0) cand.assign[i] = a, changed = true;
+      }
+      const int k = pos[i];
       int lo = 0, hi = p.n - 1;
       for (int q : p.preds[i]) lo = std::max(lo, pos[q] + 1);
       for (int s : p.succs[i]) hi = std::min(hi, pos[s] - 1);

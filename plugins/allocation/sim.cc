@@ -165,6 +165,7 @@ Result<SimResult> Simulate(const Instance& inst, const SimOptions& o) {
   }
   res.makespan_s = now;
   res.final_workload = ws;
+  res.excess_violation = ws.excess_violation + ExcessViolationTail(ws, inst.workload);
   for (int a = 0; a < m; ++a) res.idle_s.push_back(now - busy[a]);
   // Share of time every agent is busy: sweep over bar ends.
   std::vector<std::pair<double, int>> ev;

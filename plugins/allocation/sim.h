@@ -49,6 +49,7 @@ struct SimResult {
   double makespan_s = 0;
   double limit = 0;
   WorkloadState final_workload;
+  double excess_violation = 0;          // int (X - X_max)^+ including the rest after the end
   std::vector<double> idle_s;           // per agent, within [0, makespan]
   double both_busy_share = 0;           // share of [0, makespan] with every agent busy
   int decisions = 0;

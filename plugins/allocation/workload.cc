@@ -87,10 +87,25 @@ WorkloadState Advance(const WorkloadState& s, double energy, double dt, const Wo
   } else if (s.excess > p.excess_cap) {
     above = dt;
   }
+  {
+    const double g0 = s.excess - p.excess_cap, g1 = g0 + rate * dt;
+    double v = 0;
+    if (g0 >= 0 && g1 >= 0) v = 0.5 * (g0 + g1) * dt;
+    else if (g0 > 0) v = g0 * g0 / (2 * -rate);
+    else if (g1 > 0) v = g1 * g1 / (2 * rate);
+    n.excess_violation = s.excess_violation + v;
+  }
   n.excess = x1;
   n.peak_excess = std::max(s.peak_excess, x1);
   n.time_over_excess_s = s.time_over_excess_s + above;
   return n;
+}
+
+double ExcessViolationTail(const WorkloadState& s, const WorkloadParams& p) {
+  const double rate = p.recovery_rate * (p.rest_energy - p.limit);
+  const double g0 = s.excess - p.excess_cap;
+  if (g0 <= 0) return 0;
+  return rate < 0 ? g0 * g0 / (2 * -rate) : 1e6 * g0;
 }
 
 }  // namespace hrc::alloc

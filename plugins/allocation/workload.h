@@ -55,7 +55,11 @@ struct WorkloadState {
   double eq5_peak = 0;      // max W(t) at segment ends (t > 0)
   double time_over_eq5_s = 0;     // measure of {t : W(t) > 0}
   double time_over_excess_s = 0;  // measure of {t : X(t) > X_max}
+  double excess_violation = 0;    // int (X(t) - X_max)^+ dt: what the planned policy minimises
 };
+
+// The part of int (X - X_max)^+ still to come if the worker rests from now on.
+double ExcessViolationTail(const WorkloadState& s, const WorkloadParams& p);
 
 // W(t) of Eq. 5; 0 at t = 0.
 double Eq5(const WorkloadState& s);

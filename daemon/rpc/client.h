@@ -1,0 +1,80 @@
+// daemon/rpc/client.h — a small blocking client of hrcd's socket API (docs/protocol.md).
+//
+// Used by hrcctl (daemon/ctl/ctl_socket.cc), the tests and bench/api_bench. Plain POSIX
+// sockets, no asio, no threads: one request in flight at a time per Client.
+#pragma once
+
+#include <cstddef>
+#include <deque>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "daemon/rpc/request.h"
+#include "hrc/status.hpp"
+
+namespace hrc::rpc {
+
+// The socket path a client uses when none is given: $HRCD_SOCKET, else the default of
+// ServerOptions::path (/run/hrcd/hrcd.sock, as in config/hrcd.yaml's socket.path).
+std::string DefaultSocketPath();
+
+// A connected Unix stream socket that sends bytes and receives '\n'-terminated lines.
+class LineSocket {
+ public:
+  // kUnavailable (with the path and errno text) when nobody answers on `path`.
+  static Result<std::unique_ptr<LineSocket>> Connect(const std::string& path);
+
+  LineSocket(const LineSocket&) = delete;
+  LineSocket& operator=(const LineSocket&) = delete;
+  ~LineSocket();
+
+  Status WriteAll(std::string_view data);
+  // The next line without its '\n'. kUnavailable on EOF ("connection closed"),
+  // kResourceExhausted past max_bytes.
+  Result<std::string> ReadLine(size_t max_bytes = size_t{256} << 20);
+  // Exactly n bytes (for RESP bulk strings in the benchmark).
+  Result<std::string> ReadExact(size_t n);
+  int fd() const { return fd_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  LineSocket(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
+  Status Fill();
+  int fd_;
+  std::string path_;
+  std::string buf_;
+  size_t pos_ = 0;
+};
+
+class Client {
+ public:
+  static Result<std::unique_ptr<Client>> Connect(const std::string& path);
+
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+  ~Client() = default;
+
+  // Sends one request and waits for its answer; notifications that arrive meanwhile are
+  // kept for NextNotification(). A JSON-RPC error comes back as a non-ok Status whose
+  // message is "<method>: error <code>: <message>"; `*rpc_error` (if given) gets the object.
+  Result<nlohmann::json> Call(std::string_view method,
+                              const nlohmann::json& params = nlohmann::json::object(),
+                              RpcError* rpc_error = nullptr);
+  // Sends `line` (a '\n' is added) and returns the next non-notification line, raw.
+  Result<std::string> CallRaw(std::string_view line);
+  // The next notification (queued or read from the socket): {"method":..,"params":..}.
+  Result<nlohmann::json> NextNotification();
+
+  LineSocket& socket() { return *socket_; }
+
+ private:
+  explicit Client(std::unique_ptr<LineSocket> s) : socket_(std::move(s)) {}
+  std::unique_ptr<LineSocket> socket_;
+  std::deque<nlohmann::json> notifications_;
+  uint64_t next_id_ = 1;
+};
+
+}  // namespace hrc::rpc

@@ -1,0 +1,395 @@
+// bench/alloc_bench.cc — issue 5's benchmark: per instance and policy, the makespan, its
+// gap to the exact optimum (where the reference solved it) and to the lower bound, idle
+// times, the share of time both agents work, the worker's workload, and time per decision.
+//
+// Instances: the crusher cell (config/cells/crusher, durations calibrated — see
+// docs/allocation.md), every *.json under --instances DIR (the instance JSON of
+// docs/allocation.md), and the seeded generator: 10–100 tasks, three precedence densities,
+// three robot slow-down factors, two shares of robot-incapable tasks, ten seeds each.
+//
+// Study A (makespan): generated instances without a workload limit, so all three policies
+//   optimise the same thing; exact reference on sizes 10/20 (seeds 1–3) and 30 (seed 1).
+// Study B (workload): generated instances at E_L = 0.2 with the planned policy's
+//   constraint, exact reference under the same constraint, sizes 10 and 20, five seeds.
+// Baselines in the same process: the lower bound and the exact optimum for makespan, the
+// greedy decision for decision time; ratios printed.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "plugins/allocation/cell.h"
+#include "plugins/allocation/decide.h"
+#include "plugins/allocation/exact.h"
+#include "plugins/allocation/instance.h"
+#include "plugins/allocation/planner.h"
+#include "plugins/allocation/sim.h"
+
+using namespace hrc::alloc;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Args {
+  bool quick = false;
+  std::string filter, json_out, instances_dir;
+  double exact_limit_s = 10;
+};
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+struct PolicyRow {
+  double makespan = 0, idle_h = 0, idle_r = 0, both = 0, w_peak = 0, w_end = 0, over_eq5 = 0,
+         over_x = 0, x_peak = 0, violation = 0;
+  double first_decision_ms = 0, mean_decision_ms = 0;
+  int decisions = 0;
+};
+
+struct Row {
+  std::string family, name;
+  int n = 0;
+  double lb = 0;
+  bool exact_run = false, exact_opt = false, exact_feasible = false;
+  double exact = 0, exact_bound = 0, exact_s = 0;
+  std::map<std::string, PolicyRow> pol;
+};
+
+PolicyRow RunPolicy(const Instance& inst, Policy p, int iterations) {
+  SimOptions o;
+  o.policy = p;
+  o.record = true;
+  o.budget.iterations = iterations;
+  auto r = Simulate(inst, o);
+  PolicyRow out;
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s %s: %s\n", inst.name.c_str(), PolicyName(p), r.status().ToString().c_str());
+    std::exit(2);
+  }
+  out.makespan = r->makespan_s;
+  out.idle_h = r->idle_s[0];
+  out.idle_r = r->idle_s[1];
+  out.both = r->both_busy_share;
+  out.w_peak = r->final_workload.eq5_peak;
+  out.w_end = Eq5(r->final_workload);
+  out.over_eq5 = r->final_workload.time_over_eq5_s;
+  out.over_x = r->final_workload.time_over_excess_s;
+  out.x_peak = r->final_workload.peak_excess;
+  out.violation = r->excess_violation;
+  out.decisions = r->decisions;
+  // Time per decision: re-run the first recorded requests (JSON in, JSON out, as the
+  // plugin) and check they replay identically. The first has every task remaining.
+  double total = 0;
+  const std::size_t timed = std::min<std::size_t>(r->requests.size(), 3);
+  for (std::size_t i = 0; i < timed; ++i) {
+    auto t0 = Clock::now();
+    auto d = DecideJson(r->requests[i]);
+    auto t1 = Clock::now();
+    if (!d.ok() || d->dump() != r->decisions_json[i].dump()) {
+      std::fprintf(stderr, "%s: decision %zu did not replay identically\n", inst.name.c_str(), i);
+      std::exit(1);
+    }
+    total += Seconds(t0, t1);
+    if (i == 0) out.first_decision_ms = 1e3 * Seconds(t0, t1);
+  }
+  out.mean_decision_ms = timed ? 1e3 * total / static_cast<double>(timed) : 0;
+  return out;
+}
+
+void Exact(Row& row, const Instance& inst, double limit_s, bool constrained, double ub) {
+  ExactOptions eo;
+  eo.time_limit_s = limit_s;
+  eo.workload_constraint = constrained;
+  eo.initial_upper_bound = ub;
+  auto t0 = Clock::now();
+  ExactResult ex = SolveExact(ProblemFromInstance(inst), eo);
+  row.exact_s = Seconds(t0, Clock::now());
+  row.exact_run = true;
+  row.exact_opt = ex.optimal;
+  row.exact_feasible = ex.feasible;
+  row.exact = ex.makespan;
+  row.exact_bound = std::max(ex.bound, row.lb);
+}
+
+const int kIterations = 4000;
+
+Row RunInstance(const std::string& family, const Instance& inst, bool exact, double limit_s,
+                bool constrained) {
+  Row row;
+  row.family = family;
+  row.name = inst.name;
+  row.n = static_cast<int>(inst.tasks.size());
+  row.lb = LowerBound(inst);
+  for (Policy p : {Policy::kSequential, Policy::kGreedy, Policy::kPlanned})
+    row.pol[PolicyName(p)] = RunPolicy(inst, p, kIterations);
+  if (exact) {
+    // The planned makespan is a valid upper bound only when its schedule is feasible.
+    const PolicyRow& pl = row.pol["planned"];
+    double ub = (!constrained || pl.violation <= 1e-9) ? pl.makespan : 0;
+    Exact(row, inst, limit_s, constrained, ub);
+  }
+  return row;
+}
+
+double Gap(double v, double ref) { return ref > 0 ? 100.0 * (v / ref - 1.0) : 0; }
+
+std::string Pct(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%+.2f%%", v);
+  return b;
+}
+
+struct Agg {
+  int n = 0, with_opt = 0;
+  double g_lb = 0, p_lb = 0, s_lb = 0, g_opt = 0, p_opt = 0, closed_num = 0, closed_den = 0,
+         closed_lb_num = 0, closed_lb_den = 0;
+  int opt_proven = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    std::string s = argv[i];
+    if (s == "--quick") a.quick = true;
+    else if (s == "--filter" && i + 1 < argc) a.filter = argv[++i];
+    else if (s == "--json" && i + 1 < argc) a.json_out = argv[++i];
+    else if (s == "--instances" && i + 1 < argc) a.instances_dir = argv[++i];
+    else if (s == "--exact-limit" && i + 1 < argc) a.exact_limit_s = std::atof(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: alloc_bench [--quick] [--filter SUBSTR] [--json FILE] "
+                           "[--instances DIR] [--exact-limit S]\n");
+      return 2;
+    }
+  }
+  const auto t_all = Clock::now();
+  std::vector<Row> rows;
+
+  // --- Crusher: the paper's figures beside ours (calibration, not reproduction) ---
+  std::printf("# Crusher unit (paper 001), durations of our own calibrated to greedy's gain\n");
+  std::printf("| E_L | policy | makespan s | vs sequential | paper | human idle s | robot idle s |"
+              " both busy | W end | W peak | time W>0 s | X peak | time X>X_max s |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  auto cell = LoadCell(std::string(HRC_SOURCE_DIR) + "/config", "crusher");
+  if (!cell.ok()) {
+    std::fprintf(stderr, "%s\n", cell.status().ToString().c_str());
+    return 2;
+  }
+  for (double lim : {0.4, 0.25}) {
+    WorkloadParams wp;
+    wp.limit = lim;
+    Instance inst = *InstanceFromCell(*cell, wp);
+    char fam[32];
+    std::snprintf(fam, sizeof fam, "crusher-EL%.2f", lim);
+    inst.name = fam;
+    Row row = RunInstance(fam, inst, true, a.exact_limit_s, false);
+    const double seq = row.pol["sequential"].makespan;
+    for (const char* p : {"sequential", "greedy", "planned"}) {
+      const PolicyRow& r = row.pol[p];
+      const char* paper = std::strcmp(p, "greedy") ? "" : (lim > 0.3 ? "-31%" : "-34%");
+      std::printf("| %.2f | %s | %.1f | %+.1f%% | %s | %.1f | %.1f | %.0f%% | %.3f | %.3f | %.1f | %.2f | %.1f |\n",
+                  lim, p, r.makespan, Gap(r.makespan, seq), paper, r.idle_h, r.idle_r, 100 * r.both,
+                  r.w_end, r.w_peak, r.over_eq5, r.x_peak, r.over_x);
+    }
+    std::printf("| %.2f | exact (makespan only) | %.1f%s | %+.1f%% | | | | | | | | | |\n", lim, row.exact,
+                row.exact_opt ? "" : " (not proven)", Gap(row.exact, seq));
+    std::printf("| %.2f | lower bound | %.1f | %+.1f%% | | | | | | | | | |\n", lim, row.lb, Gap(row.lb, seq));
+    // The constrained reference: the best schedule that keeps X(t) <= X_max.
+    Row rc = row;
+    Exact(rc, inst, a.exact_limit_s, true,
+          row.pol["planned"].violation <= 1e-9 ? row.pol["planned"].makespan : 0);
+    char ex[64];
+    if (rc.exact_feasible) std::snprintf(ex, sizeof ex, "%.1f%s", rc.exact, rc.exact_opt ? "" : " (not proven)");
+    else std::snprintf(ex, sizeof ex, "%s", rc.exact_opt ? "infeasible" : "none found in limit");
+    std::printf("| %.2f | exact with X<=X_max | %s | %+.1f%% | | | | | | | | | |\n", lim, ex,
+                rc.exact_feasible ? Gap(rc.exact, seq) : 0.0);
+    rows.push_back(row);
+  }
+
+  // --- instance files ---
+  if (!a.instances_dir.empty()) {
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(a.instances_dir))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      std::ifstream in(f);
+      auto inst = InstanceFromJson(nlohmann::json::parse(in, nullptr, false));
+      if (!inst.ok()) {
+        std::fprintf(stderr, "%s: %s\n", f.c_str(), inst.status().ToString().c_str());
+        return 2;
+      }
+      rows.push_back(RunInstance("file", *inst, inst->tasks.size() <= 30, a.exact_limit_s, false));
+    }
+  }
+
+  // --- Study A: generated, makespan only ---
+  const std::vector<int> sizes = a.quick ? std::vector<int>{10, 20} : std::vector<int>{10, 20, 30, 50, 100};
+  const int seeds = a.quick ? 2 : 10;
+  const double densities[] = {0.1, 0.3, 0.6}, slowdowns[] = {1.0, 1.5, 2.5}, shares[] = {0.1, 0.4};
+  std::map<std::string, Agg> fam_agg;
+  std::map<int, std::vector<double>> first_ms;  // size -> planned first-decision times
+  std::map<int, std::vector<double>> greedy_first_ms;
+  for (double d : densities)
+    for (double sl : slowdowns)
+      for (double sh : shares) {
+        char fam[64];
+        std::snprintf(fam, sizeof fam, "d%.1f-slow%.1f-inc%.1f", d, sl, sh);
+        if (!a.filter.empty() && std::string(fam).find(a.filter) == std::string::npos) continue;
+        for (int n : sizes)
+          for (int s = 1; s <= seeds; ++s) {
+            GeneratorParams g;
+            g.tasks = n;
+            g.density = d;
+            g.robot_slowdown = sl;
+            g.robot_incapable_share = sh;
+            g.seed = static_cast<uint64_t>(s);
+            g.workload.limit = 1e9;  // study A: no workload limit
+            Instance inst = Generate(g);
+            bool exact = (n <= 20 && s <= (a.quick ? 1 : 3)) || (n == 30 && s == 1);
+            Row row = RunInstance(fam, inst, exact, a.quick ? 2.0 : a.exact_limit_s, false);
+            first_ms[n].push_back(row.pol["planned"].first_decision_ms);
+            greedy_first_ms[n].push_back(row.pol["greedy"].first_decision_ms);
+            Agg& ag = fam_agg[fam];
+            ++ag.n;
+            const double G = row.pol["greedy"].makespan, P = row.pol["planned"].makespan,
+                         S = row.pol["sequential"].makespan;
+            ag.g_lb += Gap(G, row.lb);
+            ag.p_lb += Gap(P, row.lb);
+            ag.s_lb += Gap(S, row.lb);
+            ag.closed_lb_num += G - P;
+            ag.closed_lb_den += G - row.lb;
+            if (row.exact_run && row.exact_opt) {
+              ++ag.with_opt;
+              ag.g_opt += Gap(G, row.exact);
+              ag.p_opt += Gap(P, row.exact);
+              ag.closed_num += G - P;
+              ag.closed_den += G - row.exact;
+            }
+            rows.push_back(std::move(row));
+          }
+      }
+  std::printf("\n# Study A: generated instances, makespan only (no workload limit)\n");
+  std::printf("| family | instances | solved exactly | greedy vs opt | planned vs opt | greedy gap closed (opt) |"
+              " sequential vs LB | greedy vs LB | planned vs LB | greedy gap closed (LB) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  double all_p_opt = 0, all_num = 0, all_den = 0, all_lb_num = 0, all_lb_den = 0;
+  int all_opt = 0;
+  for (const auto& [fam, ag] : fam_agg) {
+    std::printf("| %s | %d | %d | %+.2f%% | %+.2f%% | %s | %+.1f%% | %+.1f%% | %+.1f%% | %.0f%% |\n", fam.c_str(),
+                ag.n, ag.with_opt, ag.with_opt ? ag.g_opt / ag.with_opt : 0,
+                ag.with_opt ? ag.p_opt / ag.with_opt : 0,
+                ag.closed_den > 1e-9 ? Pct(100 * ag.closed_num / ag.closed_den).c_str() : "greedy optimal",
+                ag.s_lb / ag.n, ag.g_lb / ag.n, ag.p_lb / ag.n,
+                ag.closed_lb_den > 1e-9 ? 100 * ag.closed_lb_num / ag.closed_lb_den : 100.0);
+    all_p_opt += ag.p_opt;
+    all_opt += ag.with_opt;
+    all_num += ag.closed_num;
+    all_den += ag.closed_den;
+    all_lb_num += ag.closed_lb_num;
+    all_lb_den += ag.closed_lb_den;
+  }
+  if (all_opt)
+    std::printf("\nplanned vs proven optimum, mean over %d instances: %+.2f%% (goal <= 3%%)\n", all_opt,
+                all_p_opt / all_opt);
+  if (all_den > 0) std::printf("greedy's gap to the optimum closed by planned: %.0f%% (goal >= 50%%)\n", 100 * all_num / all_den);
+  if (all_lb_den > 0) std::printf("greedy's gap to the lower bound closed by planned: %.0f%%\n", 100 * all_lb_num / all_lb_den);
+  int exact_runs = 0, exact_proven = 0;
+  double exact_max_s = 0;
+  for (const auto& r : rows)
+    if (r.exact_run && r.family != "file" && r.family.rfind("crusher", 0) != 0) {
+      ++exact_runs;
+      exact_proven += r.exact_opt;
+      exact_max_s = std::max(exact_max_s, r.exact_s);
+    }
+  std::printf("exact reference: %d runs, %d proven optimal, longest %.1f s\n", exact_runs, exact_proven, exact_max_s);
+  std::printf("\n# Time per decision (JSON in, JSON out), first decision of each run (all tasks remaining)\n");
+  std::printf("| tasks | planned mean ms | planned max ms | greedy mean ms | ratio planned/greedy |\n|---|---|---|---|---|\n");
+  for (const auto& [n, v] : first_ms) {
+    double mean = 0, mx = 0, gm = 0;
+    for (double x : v) mean += x, mx = std::max(mx, x);
+    for (double x : greedy_first_ms[n]) gm += x;
+    mean /= static_cast<double>(v.size());
+    gm /= static_cast<double>(greedy_first_ms[n].size());
+    std::printf("| %d | %.2f | %.2f | %.3f | %.0f |\n", n, mean, mx, gm, gm > 0 ? mean / gm : 0);
+  }
+
+  // --- Study B: workload limit as a constraint ---
+  std::printf("\n# Study B: generated instances at E_L = 0.2 (planned keeps X <= X_max = 2, r = 0.5)\n");
+  std::printf("| family | instances | feasible (exact) | planned above X_max where feasible | greedy above X_max |"
+              " planned mean time X>X_max s | greedy mean time X>X_max s | greedy mean time W>0 s |"
+              " planned vs constrained opt | greedy makespan vs planned |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  for (double d : densities)
+    for (double sl : slowdowns)
+      for (double sh : shares) {
+        char fam[64];
+        std::snprintf(fam, sizeof fam, "d%.1f-slow%.1f-inc%.1f", d, sl, sh);
+        if (!a.filter.empty() && std::string(fam).find(a.filter) == std::string::npos) continue;
+        int cnt = 0, feas = 0, p_bad = 0, g_bad = 0, with_opt = 0;
+        double p_over = 0, g_over = 0, g_w = 0, p_gap = 0, g_vs_p = 0;
+        for (int n : {10, 20})
+          for (int s = 1; s <= (a.quick ? 1 : 5); ++s) {
+            GeneratorParams g;
+            g.tasks = n;
+            g.density = d;
+            g.robot_slowdown = sl;
+            g.robot_incapable_share = sh;
+            g.seed = static_cast<uint64_t>(100 + s);
+            g.workload.limit = 0.2;
+            Instance inst = Generate(g);
+            Row row = RunInstance(fam, inst, true, a.quick ? 2.0 : a.exact_limit_s, true);
+            ++cnt;
+            const PolicyRow& P = row.pol["planned"];
+            const PolicyRow& G = row.pol["greedy"];
+            if (row.exact_feasible) {
+              ++feas;
+              p_bad += P.violation > 1e-9;
+              if (row.exact_opt) {
+                ++with_opt;
+                p_gap += Gap(P.makespan, row.exact);
+              }
+            }
+            g_bad += G.violation > 1e-9;
+            p_over += P.over_x;
+            g_over += G.over_x;
+            g_w += G.over_eq5;
+            g_vs_p += Gap(G.makespan, P.makespan);
+            rows.push_back(std::move(row));
+          }
+        std::printf("| %s | %d | %d | %d | %d | %.1f | %.1f | %.1f | %s | %+.1f%% |\n", fam, cnt, feas, p_bad, g_bad,
+                    p_over / cnt, g_over / cnt, g_w / cnt,
+                    with_opt ? Pct(p_gap / with_opt).c_str() : "-",
+                    g_vs_p / cnt);
+      }
+
+  if (!a.json_out.empty()) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& r : rows) {
+      nlohmann::json j = {{"family", r.family}, {"name", r.name}, {"tasks", r.n}, {"lower_bound", r.lb}};
+      if (r.exact_run)
+        j["exact"] = {{"optimal", r.exact_opt}, {"feasible", r.exact_feasible}, {"makespan", r.exact},
+                      {"bound", r.exact_bound}, {"seconds", r.exact_s}};
+      for (const auto& [p, v] : r.pol)
+        j["policies"][p] = {{"makespan", v.makespan},          {"idle_human", v.idle_h},
+                            {"idle_robot", v.idle_r},          {"both_busy_share", v.both},
+                            {"eq5_peak", v.w_peak},            {"eq5_end", v.w_end},
+                            {"time_eq5_over", v.over_eq5},     {"time_excess_over", v.over_x},
+                            {"excess_peak", v.x_peak},         {"excess_violation", v.violation},
+                            {"first_decision_ms", v.first_decision_ms},
+                            {"mean_decision_ms", v.mean_decision_ms}, {"decisions", v.decisions}};
+      out.push_back(j);
+    }
+    std::ofstream(a.json_out) << out.dump(1) << "\n";
+  }
+  std::printf("\nwhole benchmark: %.1f s (goal < 600 s)\n", Seconds(t_all, Clock::now()));
+  return 0;
+}

@@ -155,12 +155,14 @@ struct Pending {
   int32_t invoke = -1;
   int32_t owner = -1;  // state whose exit cancels the request
   int64_t deadline_vtime_ns = 0;
+  friend bool operator==(const Pending&, const Pending&) = default;
 };
 struct ArmedTimer {
   RequestId id;
   int32_t transition = -1;  // the `after` transition it fires
   int32_t owner = -1;
   int64_t fire_at_vtime_ns = 0;
+  friend bool operator==(const ArmedTimer&, const ArmedTimer&) = default;
 };
 
 // The whole state of one run of a model: a plain value, copyable and movable.

@@ -56,25 +56,36 @@ TEST(SpeechPlugin, SaysWithVirtualTimeAndCompletesAtIt) {
     ASSERT_TRUE(host.ok()) << host.status().ToString();
     ASSERT_EQ((*host)->List().at(0).kind, "hrc.speech/1");
     sink.now = 3'250'000'000;  // 3.25 s
-    ASSERT_TRUE((*host)->Dispatch({{5, 1}, "speech.say", {{"text", "Please hold the leg."}}, 4'000'000'000}).ok());
+    ASSERT_TRUE(
+        (*host)
+            ->Dispatch({{5, 1}, "speech.say", {{"text", "Please hold the leg."}}, 4'000'000'000})
+            .ok());
     ASSERT_TRUE(sink.Wait(1));
     ASSERT_TRUE((*host)->Dispatch({{6, 0}, "speech.say", {{"txt", 1}}, kNoTime}).ok());
     ASSERT_TRUE(sink.Wait(2));
+    // The message's own virtual time, when given, wins over the current one.
+    ASSERT_TRUE(
+        (*host)
+            ->Dispatch(
+                {{7, 0}, "speech.say", {{"text", "Done."}, {"vtime", 61'005'000'000}}, kNoTime})
+            .ok());
+    ASSERT_TRUE(sink.Wait(3));
   }
-  ASSERT_EQ(sink.completions.size(), 2u);
+  ASSERT_EQ(sink.completions.size(), 3u);
+  EXPECT_EQ(sink.completions[2].vtime, 61'005'000'000);
   const Completion& c = sink.completions[0];
   EXPECT_EQ(c.request, (RequestId{5, 1}));
   EXPECT_EQ(c.outcome, Outcome::kOk);
   EXPECT_EQ(c.vtime, 3'250'000'000);
   EXPECT_EQ(c.source, "hrc.speech.console");
   EXPECT_EQ(sink.completions[1].outcome, Outcome::kFailure);
-  EXPECT_NE(sink.completions[1].result["error"].get<std::string>().find("text"),
-            std::string::npos);
+  EXPECT_NE(sink.completions[1].result["error"].get<std::string>().find("text"), std::string::npos);
 
   std::ifstream in(out);
   std::stringstream ss;
   ss << in.rdbuf();
-  EXPECT_EQ(ss.str(), "[t=3.250s] robot says: Please hold the leg.\n");
+  EXPECT_EQ(ss.str(),
+            "[t=3.250s] robot says: Please hold the leg.\n[t=61.005s] robot says: Done.\n");
   std::filesystem::remove_all(dir);
 }
 

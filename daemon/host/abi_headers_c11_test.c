@@ -20,8 +20,8 @@ static int g_completions;
 static hrc_request_id g_last_id;
 static char g_last_json[64];
 
-static hrc_status fake_complete(void* ctx, hrc_request_id id, hrc_outcome outcome,
-                                const char* json, size_t len, hrc_vtime vtime) {
+static hrc_status fake_complete(void* ctx, hrc_request_id id, hrc_outcome outcome, const char* json,
+                                size_t len, hrc_vtime vtime) {
   (void)ctx;
   (void)vtime;
   if (outcome != HRC_OUTCOME_OK || len >= sizeof g_last_json) return HRC_E_INVALID_ARGUMENT;
@@ -43,7 +43,8 @@ static hrc_status c_start(const hrc_plugin* self, hrc_request_id id, const char*
   (void)self;
   (void)action;
   (void)deadline;
-  return g_host->complete(g_host->ctx, id, HRC_OUTCOME_OK, args, len, g_host->now_vtime(g_host->ctx));
+  return g_host->complete(g_host->ctx, id, HRC_OUTCOME_OK, args, len,
+                          g_host->now_vtime(g_host->ctx));
 }
 static void c_destroy(const hrc_plugin* self) { (void)self; }
 static const hrc_plugin kInstance = {sizeof(hrc_plugin), NULL, c_start, NULL, c_destroy, NULL};
@@ -52,16 +53,23 @@ static const hrc_plugin* c_create(const hrc_host* host) {
   return &kInstance;
 }
 static const char* const kActions[] = {"c.echo", NULL};
-static const hrc_plugin_descriptor kDesc = {sizeof(hrc_plugin_descriptor), HRC_ABI_MAJOR,
-                                            HRC_ABI_MINOR, "test.c", "1.0.0", HRC_KIND_SPEECH,
-                                            NULL, kActions, NULL, c_create};
+static const hrc_plugin_descriptor kDesc = {sizeof(hrc_plugin_descriptor),
+                                            HRC_ABI_MAJOR,
+                                            HRC_ABI_MINOR,
+                                            "test.c",
+                                            "1.0.0",
+                                            HRC_KIND_SPEECH,
+                                            NULL,
+                                            kActions,
+                                            NULL,
+                                            c_create};
 
-#define CHECK(c)                                          \
-  do {                                                    \
-    if (!(c)) {                                           \
+#define CHECK(c)                                              \
+  do {                                                        \
+    if (!(c)) {                                               \
       fprintf(stderr, "%s:%d: %s\n", __FILE__, __LINE__, #c); \
-      return 1;                                           \
-    }                                                     \
+      return 1;                                               \
+    }                                                         \
   } while (0)
 
 int main(void) {

@@ -8,6 +8,7 @@
 //
 // Exit: 0 loaded (and the action completed ok), 1 the action failed or timed out,
 // 2 usage error or a plugin was refused.
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -16,8 +17,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "daemon/host/plugin_host.h"
 

@@ -9,8 +9,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <condition_variable>
 #include <cerrno>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
@@ -24,22 +24,32 @@ namespace hrc::host {
 
 const char* OutcomeName(Outcome o) {
   switch (o) {
-    case Outcome::kOk: return "ok";
-    case Outcome::kFailure: return "failure";
-    case Outcome::kTimeout: return "timeout";
+    case Outcome::kOk:
+      return "ok";
+    case Outcome::kFailure:
+      return "failure";
+    case Outcome::kTimeout:
+      return "timeout";
   }
   return "unknown";
 }
 
 const char* NoticeKindName(NoticeKind k) {
   switch (k) {
-    case NoticeKind::kLoaded: return "loaded";
-    case NoticeKind::kDiscarded: return "discarded";
-    case NoticeKind::kRefused: return "refused";
-    case NoticeKind::kMalformed: return "malformed";
-    case NoticeKind::kUnhealthy: return "unhealthy";
-    case NoticeKind::kDisabled: return "disabled";
-    case NoticeKind::kLog: return "log";
+    case NoticeKind::kLoaded:
+      return "loaded";
+    case NoticeKind::kDiscarded:
+      return "discarded";
+    case NoticeKind::kRefused:
+      return "refused";
+    case NoticeKind::kMalformed:
+      return "malformed";
+    case NoticeKind::kUnhealthy:
+      return "unhealthy";
+    case NoticeKind::kDisabled:
+      return "disabled";
+    case NoticeKind::kLog:
+      return "log";
   }
   return "unknown";
 }
@@ -68,13 +78,20 @@ std::string ModeString(mode_t mode) {
 
 const char* StatusName(hrc_status s) {
   switch (s) {
-    case HRC_OK: return "HRC_OK";
-    case HRC_E_INVALID_ARGUMENT: return "HRC_E_INVALID_ARGUMENT";
-    case HRC_E_NOT_FOUND: return "HRC_E_NOT_FOUND";
-    case HRC_E_PERMISSION: return "HRC_E_PERMISSION";
-    case HRC_E_UNAVAILABLE: return "HRC_E_UNAVAILABLE";
-    case HRC_E_UNSUPPORTED: return "HRC_E_UNSUPPORTED";
-    case HRC_E_INTERNAL: return "HRC_E_INTERNAL";
+    case HRC_OK:
+      return "HRC_OK";
+    case HRC_E_INVALID_ARGUMENT:
+      return "HRC_E_INVALID_ARGUMENT";
+    case HRC_E_NOT_FOUND:
+      return "HRC_E_NOT_FOUND";
+    case HRC_E_PERMISSION:
+      return "HRC_E_PERMISSION";
+    case HRC_E_UNAVAILABLE:
+      return "HRC_E_UNAVAILABLE";
+    case HRC_E_UNSUPPORTED:
+      return "HRC_E_UNSUPPORTED";
+    case HRC_E_INTERNAL:
+      return "HRC_E_INTERNAL";
   }
   return "unknown status";
 }
@@ -275,8 +292,8 @@ class PluginHost::Impl {
   // Host services (hrc_host function pointers). ctx is a Loaded*.
   static hrc_status SvcPropose(void* ctx, const char* type, const char* json, size_t len,
                                hrc_vtime vtime);
-  static hrc_status SvcComplete(void* ctx, hrc_request_id id, hrc_outcome outcome,
-                                const char* json, size_t len, hrc_vtime vtime);
+  static hrc_status SvcComplete(void* ctx, hrc_request_id id, hrc_outcome outcome, const char* json,
+                                size_t len, hrc_vtime vtime);
   static void SvcLog(void* ctx, hrc_log_level level, const char* msg, size_t len);
   static const char* SvcConfig(void* ctx, size_t* len);
   static hrc_vtime SvcNow(void* ctx);
@@ -290,8 +307,8 @@ class PluginHost::Impl {
   std::vector<std::unique_ptr<Loaded>> plugins_;
 
   mutable std::mutex mu_;
-  std::condition_variable work_cv_;      // workers wait on it; guarded by mu_
-  std::condition_variable watchdog_cv_;  // the watchdog sleeps on it
+  std::condition_variable work_cv_;       // workers wait on it; guarded by mu_
+  std::condition_variable watchdog_cv_;   // the watchdog sleeps on it
   std::map<RequestId, Pending> pending_;  // guarded by mu_
   std::set<RequestId> expired_;           // guarded by mu_
   std::deque<RequestId> expired_order_;   // guarded by mu_; oldest first
@@ -321,7 +338,8 @@ Status PluginHost::Impl::Load() {
       return FailedPrecondition("plugin directory " + dir.string() + " has mode " +
                                 ModeString(st.st_mode) +
                                 ": writable by others, so anyone could add a plugin; refusing "
-                                "it. Fix: chmod o-w " + dir.string());
+                                "it. Fix: chmod o-w " +
+                                dir.string());
     }
     std::vector<std::filesystem::path> here;
     for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
@@ -359,13 +377,15 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
 
   void* sym = ::dlsym(lp->dl, HRC_PLUGIN_ENTRY_SYMBOL);
   if (sym == nullptr) {
-    return InvalidArgument("plugin file " + f + " exports no symbol " HRC_PLUGIN_ENTRY_SYMBOL
+    return InvalidArgument("plugin file " + f +
+                           " exports no symbol " HRC_PLUGIN_ENTRY_SYMBOL
                            ": not an hrcd plugin (build it with hrc_add_plugin, "
                            "docs/plugins.md)");
   }
   auto entry = reinterpret_cast<hrc_plugin_entry_fn>(sym);
   const hrc_plugin_descriptor* d = entry();
-  if (d == nullptr) return InvalidArgument("plugin file " + f + ": hrc_plugin_entry() returned NULL");
+  if (d == nullptr)
+    return InvalidArgument("plugin file " + f + ": hrc_plugin_entry() returned NULL");
   constexpr size_t kVersionEnd = offsetof(hrc_plugin_descriptor, abi_minor) + sizeof(uint32_t);
   if (d->size < kVersionEnd) {
     return InvalidArgument("plugin file " + f + ": descriptor size " + std::to_string(d->size) +
@@ -388,8 +408,7 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
   }
   if (d->id == nullptr || d->id[0] == '\0' || d->version == nullptr || d->kind == nullptr ||
       d->create == nullptr) {
-    return InvalidArgument("plugin file " + f +
-                           ": descriptor lacks id, version, kind or create");
+    return InvalidArgument("plugin file " + f + ": descriptor lacks id, version, kind or create");
   }
   lp->desc = d;
   lp->info.id = d->id;
@@ -398,9 +417,9 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
   lp->info.description = d->description ? d->description : "";
   if (!KnownKind(lp->info.kind)) {
     return InvalidArgument("plugin file " + f + " (" + lp->info.id + ") has kind '" +
-                           lp->info.kind + "'; this hrcd knows " HRC_KIND_PERCEPTION
-                           ", " HRC_KIND_ALLOCATION ", " HRC_KIND_MOTION ", " HRC_KIND_SPEECH
-                           ", " HRC_KIND_WORLD);
+                           lp->info.kind +
+                           "'; this hrcd knows " HRC_KIND_PERCEPTION ", " HRC_KIND_ALLOCATION
+                           ", " HRC_KIND_MOTION ", " HRC_KIND_SPEECH ", " HRC_KIND_WORLD);
   }
   lp->is_world = lp->info.kind == HRC_KIND_WORLD;
   for (size_t i = 0; i + 1 < plugins_.size(); ++i) {
@@ -423,8 +442,7 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
   if (cfg != options_.plugin_config.end()) {
     if (!cfg->second.is_object()) {
       return InvalidArgument("config section of plugin '" + lp->info.id +
-                             "' must be a mapping (JSON object), got a " +
-                             cfg->second.type_name());
+                             "' must be a mapping (JSON object), got a " + cfg->second.type_name());
     }
     lp->config_json = cfg->second.dump();
   } else {
@@ -531,9 +549,9 @@ Result<size_t> PluginHost::Impl::RouteIndex(const std::string& action) const {
     for (const auto& p : plugins_) {
       if (p->info.id != *best) continue;
       if (p->actions.count(action) == 0) {
-        return NotFound("action '" + action + "' routes to plugin '" + *best +
-                        "', which does not offer it (offers: " +
-                        nlohmann::json(p->info.actions).dump() + ")");
+        return NotFound(
+            "action '" + action + "' routes to plugin '" + *best +
+            "', which does not offer it (offers: " + nlohmann::json(p->info.actions).dump() + ")");
       }
       return p->index;
     }
@@ -639,8 +657,8 @@ Status PluginHost::Impl::Dispatch(ActionRequest request) {
     } else {
       pending_.emplace(request.id, Pending{p.index, request.action, request.deadline});
       if (!p.is_world) {
-        queue_.push_back(Job{request.id, p.index, request.action, std::move(args),
-                             request.deadline});
+        queue_.push_back(
+            Job{request.id, p.index, request.action, std::move(args), request.deadline});
         ++starts_in_flight_;
       }
     }
@@ -663,6 +681,10 @@ void PluginHost::Impl::RunStart(size_t plugin, RequestId id, const std::string& 
   uint64_t token;
   {
     std::lock_guard<std::mutex> l(mu_);
+    if (pending_.count(id) == 0) {  // failed (deadline, abort) while it waited for a worker
+      if (pooled) --starts_in_flight_;
+      return;
+    }
     token = next_token_++;
     running_.emplace(token, Running{plugin, id, std::chrono::steady_clock::now(), false, pooled});
   }
@@ -676,10 +698,10 @@ void PluginHost::Impl::RunStart(size_t plugin, RequestId id, const std::string& 
     fail = s != HRC_OK && pending_.count(id) != 0;
   }
   if (fail) {
-    (void)FailRequest(id, Outcome::kFailure,
-                      "plugin '" + p.info.id + "' refused to start action '" + action + "': " +
-                          StatusName(s),
-                      sink_->NowVtime());
+    (void)FailRequest(
+        id, Outcome::kFailure,
+        "plugin '" + p.info.id + "' refused to start action '" + action + "': " + StatusName(s),
+        sink_->NowVtime());
   }
 }
 
@@ -705,7 +727,8 @@ Status PluginHost::Impl::FailRequest(RequestId id, Outcome outcome, std::string 
     std::lock_guard<std::mutex> l(mu_);
     auto it = pending_.find(id);
     if (it == pending_.end()) {
-      return NotFound("request " + id.ToString() + " is not pending (answered, failed or never "
+      return NotFound("request " + id.ToString() +
+                      " is not pending (answered, failed or never "
                       "dispatched)");
     }
     p = plugins_[it->second.plugin].get();
@@ -741,11 +764,11 @@ size_t PluginHost::Impl::ExpireDeadlines(VTime now) {
   }
   size_t n = 0;
   for (const auto& [id, deadline] : due) {
-    Status s = FailRequest(id, Outcome::kTimeout,
-                           "request " + id.ToString() + " missed its virtual deadline " +
-                               std::to_string(deadline) + " ns (now " + std::to_string(now) +
-                               " ns)",
-                           deadline);
+    Status s =
+        FailRequest(id, Outcome::kTimeout,
+                    "request " + id.ToString() + " missed its virtual deadline " +
+                        std::to_string(deadline) + " ns (now " + std::to_string(now) + " ns)",
+                    deadline);
     if (s.ok()) ++n;
   }
   return n;
@@ -828,13 +851,17 @@ void PluginHost::Impl::WatchdogLoop() {
     for (const Hang& h : hangs) {
       const Loaded& p = *plugins_[h.plugin];
       std::string ms = std::to_string(options_.hang_timeout.count());
-      Emit(Notice{NoticeKind::kUnhealthy, p.info.id, h.id,
+      Emit(Notice{NoticeKind::kUnhealthy,
+                  p.info.id,
+                  h.id,
                   "plugin '" + p.info.id + "': start_action for request " + h.id.ToString() +
                       " has not returned within " + ms + " ms (hang " + std::to_string(h.hangs) +
                       " of " + std::to_string(options_.max_hangs) + " allowed)",
                   {{"hangs", h.hangs}, {"max_hangs", options_.max_hangs}}});
       if (h.disabled) {
-        Emit(Notice{NoticeKind::kDisabled, p.info.id, h.id,
+        Emit(Notice{NoticeKind::kDisabled,
+                    p.info.id,
+                    h.id,
                     "plugin '" + p.info.id + "' disabled after " + std::to_string(h.hangs) +
                         " hung start_action calls; its actions now fail at once",
                     {{"hangs", h.hangs}}});
@@ -850,14 +877,16 @@ void PluginHost::Impl::WatchdogLoop() {
 
 // --- Host services ----------------------------------------------------------------------
 
-hrc_status PluginHost::Impl::SvcPropose(void* ctx, const char* type, const char* json,
-                                        size_t len, hrc_vtime vtime) {
+hrc_status PluginHost::Impl::SvcPropose(void* ctx, const char* type, const char* json, size_t len,
+                                        hrc_vtime vtime) {
   auto* p = static_cast<Loaded*>(ctx);
   Impl* self = p->impl;
   if (self->closed_) return HRC_E_UNAVAILABLE;
   std::string t = type ? type : "";
   if (p->event_types.count(t) == 0) {
-    self->Emit(Notice{NoticeKind::kRefused, p->info.id, std::nullopt,
+    self->Emit(Notice{NoticeKind::kRefused,
+                      p->info.id,
+                      std::nullopt,
                       "plugin '" + p->info.id + "' proposed event type '" + t +
                           "', which its descriptor does not declare (declared: " +
                           nlohmann::json(p->info.event_types).dump() + "); refused",
@@ -867,7 +896,9 @@ hrc_status PluginHost::Impl::SvcPropose(void* ctx, const char* type, const char*
   std::string why;
   std::optional<nlohmann::json> payload = ParseObject(json, len, &why);
   if (!payload) {
-    self->Emit(Notice{NoticeKind::kMalformed, p->info.id, std::nullopt,
+    self->Emit(Notice{NoticeKind::kMalformed,
+                      p->info.id,
+                      std::nullopt,
                       "plugin '" + p->info.id + "' proposed a '" + t + "' event whose payload is " +
                           why + "; refused",
                       {{"event_type", t}}});
@@ -886,7 +917,8 @@ hrc_status PluginHost::Impl::SvcComplete(void* ctx, hrc_request_id cid, hrc_outc
   std::string why;
   std::optional<nlohmann::json> result = ParseObject(json, len, &why);
   if (result && outcome != HRC_OUTCOME_OK && outcome != HRC_OUTCOME_FAILURE) {
-    why = "outcome " + std::to_string(outcome) + " is neither HRC_OUTCOME_OK nor "
+    why = "outcome " + std::to_string(outcome) +
+          " is neither HRC_OUTCOME_OK nor "
           "HRC_OUTCOME_FAILURE";
     result.reset();
   }
@@ -903,7 +935,9 @@ hrc_status PluginHost::Impl::SvcComplete(void* ctx, hrc_request_id cid, hrc_outc
     auto it = self->pending_.find(id);
     if (it == self->pending_.end()) {
       const bool expired = self->IsExpiredLocked(id);
-      notice = Notice{NoticeKind::kDiscarded, p->info.id, id,
+      notice = Notice{NoticeKind::kDiscarded,
+                      p->info.id,
+                      id,
                       who + " sent a result for request " + id.ToString() + ", which is " +
                           (expired ? "expired (already answered, failed, or past its deadline)"
                                    : "unknown (never dispatched to it)") +
@@ -913,7 +947,9 @@ hrc_status PluginHost::Impl::SvcComplete(void* ctx, hrc_request_id cid, hrc_outc
                        {"vtime", vtime}}};
       rc = HRC_E_NOT_FOUND;
     } else if (it->second.plugin != p->index) {
-      notice = Notice{NoticeKind::kRefused, p->info.id, id,
+      notice = Notice{NoticeKind::kRefused,
+                      p->info.id,
+                      id,
                       who + " sent a result for request " + id.ToString() +
                           ", which belongs to plugin '" +
                           self->plugins_[it->second.plugin]->info.id + "'; refused",
@@ -945,8 +981,11 @@ hrc_status PluginHost::Impl::SvcComplete(void* ctx, hrc_request_id cid, hrc_outc
 void PluginHost::Impl::SvcLog(void* ctx, hrc_log_level level, const char* msg, size_t len) {
   auto* p = static_cast<Loaded*>(ctx);
   if (p->impl->closed_) return;
-  p->impl->Emit(Notice{NoticeKind::kLog, p->info.id, std::nullopt,
-                       std::string(msg ? msg : "", msg ? len : 0), {{"level", level}}});
+  p->impl->Emit(Notice{NoticeKind::kLog,
+                       p->info.id,
+                       std::nullopt,
+                       std::string(msg ? msg : "", msg ? len : 0),
+                       {{"level", level}}});
 }
 
 const char* PluginHost::Impl::SvcConfig(void* ctx, size_t* len) {

@@ -20,11 +20,10 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/plugin.h"
 #include "hrc/status.hpp"
@@ -113,8 +112,9 @@ struct HostOptions {
   // Plugin id → its config section (a JSON object). Default: {} for each.
   std::map<std::string, nlohmann::json> plugin_config;
   // Action name, or prefix ending in '.' or '*' ("perception.", "perception.*"), →
-  // plugin id (the cell's `actions:`). The longest match wins. An action no route names goes to the only loaded plugin offering it;
-  // two offering it without a route is a config error. Default: empty.
+  // plugin id (the cell's `actions:`). The longest match wins. An action no route names goes to the
+  // only loaded plugin offering it; two offering it without a route is a config error. Default:
+  // empty.
   std::map<std::string, std::string> routes;
   // Worker threads for start_action calls. Default: 4.
   int workers = 4;

@@ -297,8 +297,7 @@ TEST(PluginHost, MissedDeadlineFailsAndLateResultIsDiscarded) {
   EXPECT_EQ(d->request, (RequestId{4, 0}));
   EXPECT_EQ(d->detail["reason"], "expired");
   EXPECT_EQ(sink.CompletionCount({4, 0}), 1u);  // exactly one completion
-  EXPECT_EQ((*host)->FailRequest({4, 0}, Outcome::kTimeout, "again", 0).code(),
-            Code::kNotFound);
+  EXPECT_EQ((*host)->FailRequest({4, 0}, Outcome::kTimeout, "again", 0).code(), Code::kNotFound);
 }
 
 TEST(PluginHost, UnknownRequestIdResultIsDiscardedAndReported) {
@@ -353,13 +352,15 @@ TEST(PluginHost, UndeclaredEventTypeIsRefusedAndSourceIsStamped) {
   ASSERT_TRUE(r);
   EXPECT_NE(r->message.find("test.other"), std::string::npos);
 
-  ASSERT_TRUE((*host)->Dispatch(Req(10, "a.propose", {{"type", "test.observed"},
-                                                     {"raw", "[1,2"}})).ok());
+  ASSERT_TRUE(
+      (*host)->Dispatch(Req(10, "a.propose", {{"type", "test.observed"}, {"raw", "[1,2"}})).ok());
   EXPECT_EQ(sink.CompletionFor({10, 0})->result["rc"], HRC_E_INVALID_ARGUMENT);
 
-  ASSERT_TRUE((*host)->Dispatch(Req(11, "a.propose", {{"type", "test.observed"},
-                                                     {"payload", {{"hand", "left"}}},
-                                                     {"vtime", 77}})).ok());
+  ASSERT_TRUE((*host)
+                  ->Dispatch(Req(
+                      11, "a.propose",
+                      {{"type", "test.observed"}, {"payload", {{"hand", "left"}}}, {"vtime", 77}}))
+                  .ok());
   EXPECT_EQ(sink.CompletionFor({11, 0})->result["rc"], HRC_OK);
   ASSERT_EQ(sink.proposals.size(), 1u);
   EXPECT_EQ(sink.proposals[0].source, "test.a");

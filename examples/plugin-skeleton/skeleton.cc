@@ -4,9 +4,8 @@
 // greeting from its config section, and it may propose one event type,
 // `skeleton.noticed` (unused here, shown for the descriptor). Everything a plugin needs
 // comes from <hrc/plugin.hpp>; no hrcd header, no C++ type crosses into the daemon.
-#include <string>
-
 #include <hrc/plugin.hpp>
+#include <string>
 
 namespace {
 

@@ -1,6 +1,6 @@
 // plugins/speech/speech_plugin.cc — the console speech plugin ("hrc.speech/1").
 //
-// Action `speech.say {text}`: prints one line "[t=<virtual seconds>] robot says: <text>"
+// Action `speech.say {text, vtime?}`: prints one line "[t=<virtual seconds>] robot says: <text>"
 // and completes at once with the same virtual time, so speaking never moves virtual
 // time (DESIGN.md, world protocol: speech.say is answered at once). The message itself
 // is already in the derived record; this completion is an ordinary action result.
@@ -12,10 +12,9 @@
 #include <cinttypes>
 #include <cstdio>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/plugin.hpp"
 
@@ -50,7 +49,10 @@ class Speech final : public hrc::sdk::Plugin {
       host().Fail(r.id, "speech.say needs {\"text\": string}, got " + args.dump(), host().Now());
       return;
     }
-    const hrc_vtime t = host().Now();
+    // The message's own virtual time when the core sends it, else the current one.
+    auto at = args.find("vtime");
+    const hrc_vtime t =
+        at != args.end() && at->is_number_integer() ? at->get<hrc_vtime>() : host().Now();
     const std::string s = text->get<std::string>();
     {
       std::lock_guard<std::mutex> l(mu_);

@@ -102,10 +102,10 @@ typedef struct hrc_request_id {
 typedef struct hrc_frame {
   size_t size;
   uint64_t frame_id;
-  hrc_vtime vtime;      /* capture time */
+  hrc_vtime vtime; /* capture time */
   uint32_t width;
   uint32_t height;
-  const uint8_t* rgb;   /* width*height*3 bytes, row-major, owned by the host */
+  const uint8_t* rgb;    /* width*height*3 bytes, row-major, owned by the host */
   const uint16_t* depth; /* width*height depth values in mm, 0 = none, owned by the host */
 } hrc_frame;
 
@@ -182,8 +182,7 @@ typedef struct hrc_world {
   /* [core-thread] After a restart, before any other hook: the last recorded virtual
    * time and this world's own recorded events (a JSON array, `len` bytes), so it can
    * rebuild its schedule. */
-  void (*resume)(const hrc_plugin* self, hrc_vtime last_vtime, const char* events_json,
-                 size_t len);
+  void (*resume)(const hrc_plugin* self, hrc_vtime last_vtime, const char* events_json, size_t len);
 } hrc_world;
 
 /* One plugin instance, owned by the plugin; the host releases it with destroy(). */
@@ -216,8 +215,8 @@ struct hrc_plugin {
 /* What hrc_plugin_entry returns: static data, valid while the library is loaded. */
 typedef struct hrc_plugin_descriptor {
   size_t size;
-  uint32_t abi_major; /* HRC_ABI_MAJOR the plugin was built against */
-  uint32_t abi_minor; /* HRC_ABI_MINOR the plugin was built against */
+  uint32_t abi_major;  /* HRC_ABI_MAJOR the plugin was built against */
+  uint32_t abi_minor;  /* HRC_ABI_MINOR the plugin was built against */
   const char* id;      /* unique, reverse-DNS-ish: "hrc.speech.console" */
   const char* version; /* the plugin's own version: "0.1.0" */
   const char* kind;    /* one of HRC_KIND_* */

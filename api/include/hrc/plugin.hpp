@@ -76,11 +76,21 @@ class Host {
     out.push_back('"');
     for (char c : s) {
       switch (c) {
-        case '"': out += "\\\""; break;
-        case '\\': out += "\\\\"; break;
-        case '\n': out += "\\n"; break;
-        case '\r': out += "\\r"; break;
-        case '\t': out += "\\t"; break;
+        case '"':
+          out += "\\\"";
+          break;
+        case '\\':
+          out += "\\\\";
+          break;
+        case '\n':
+          out += "\\n";
+          break;
+        case '\r':
+          out += "\\r";
+          break;
+        case '\t':
+          out += "\\t";
+          break;
         default:
           if (static_cast<unsigned char>(c) < 0x20) {
             char buf[8];
@@ -169,8 +179,8 @@ T* Self(const hrc_plugin* p) {
 }
 
 template <typename T>
-hrc_status StartAction(const hrc_plugin* p, hrc_request_id id, const char* action,
-                       const char* args, size_t len, hrc_vtime deadline) {
+hrc_status StartAction(const hrc_plugin* p, hrc_request_id id, const char* action, const char* args,
+                       size_t len, hrc_vtime deadline) {
   T* self = Self<T>(p);
   try {
     Request r{id, std::string_view(action ? action : ""),
@@ -306,14 +316,21 @@ constexpr bool StrEq(const char* a, const char* b) {
 //   actions      NULL-terminated `const char* const[]` or nullptr
 //   description  string literal
 // Use once per library, at namespace scope.
-#define HRC_PLUGIN(Class, id, version, kind, event_types, actions, description)           \
-  static const hrc_plugin* hrc_sdk_create_(const hrc_host* host) {                         \
-    return ::hrc::sdk::detail::Create<Class>(host,                                        \
+#define HRC_PLUGIN(Class, id, version, kind, event_types, actions, description)                \
+  static const hrc_plugin* hrc_sdk_create_(const hrc_host* host) {                             \
+    return ::hrc::sdk::detail::Create<Class>(host,                                             \
                                              ::hrc::sdk::detail::StrEq(kind, HRC_KIND_WORLD)); \
-  }                                                                                       \
-  extern "C" HRC_PLUGIN_EXPORT const hrc_plugin_descriptor* hrc_plugin_entry(void) {      \
-    static const hrc_plugin_descriptor d = {                                              \
-        sizeof(hrc_plugin_descriptor), HRC_ABI_MAJOR, HRC_ABI_MINOR, id, version, kind,   \
-        event_types, actions, description, &hrc_sdk_create_};                             \
-    return &d;                                                                            \
+  }                                                                                            \
+  extern "C" HRC_PLUGIN_EXPORT const hrc_plugin_descriptor* hrc_plugin_entry(void) {           \
+    static const hrc_plugin_descriptor d = {sizeof(hrc_plugin_descriptor),                     \
+                                            HRC_ABI_MAJOR,                                     \
+                                            HRC_ABI_MINOR,                                     \
+                                            id,                                                \
+                                            version,                                           \
+                                            kind,                                              \
+                                            event_types,                                       \
+                                            actions,                                           \
+                                            description,                                       \
+                                            &hrc_sdk_create_};                                 \
+    return &d;                                                                                 \
   }

@@ -9,8 +9,15 @@ static const hrc_plugin* create(const hrc_host* host) {
 
 static const char* const kActions[] = {"future.thing", NULL};
 
-static const hrc_plugin_descriptor kDescriptor = {
-    sizeof(hrc_plugin_descriptor), 2, 3, "test.future", "9.0.0", HRC_KIND_MOTION, NULL,
-    kActions, "a plugin from a future ABI", create};
+static const hrc_plugin_descriptor kDescriptor = {sizeof(hrc_plugin_descriptor),
+                                                  2,
+                                                  3,
+                                                  "test.future",
+                                                  "9.0.0",
+                                                  HRC_KIND_MOTION,
+                                                  NULL,
+                                                  kActions,
+                                                  "a plugin from a future ABI",
+                                                  create};
 
 HRC_PLUGIN_EXPORT const hrc_plugin_descriptor* hrc_plugin_entry(void) { return &kDescriptor; }

@@ -14,12 +14,11 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/plugin.hpp"
 
@@ -57,7 +56,8 @@ class TestPlugin final : public hrc::sdk::Plugin {
         ids.swap(remembered_);
       }
       nlohmann::json rcs = nlohmann::json::array();
-      for (const auto& id : ids) rcs.push_back(h.Complete(id, HRC_OUTCOME_OK, "{\"late\":true}", h.Now()));
+      for (const auto& id : ids)
+        rcs.push_back(h.Complete(id, HRC_OUTCOME_OK, "{\"late\":true}", h.Now()));
       h.Complete(r.id, HRC_OUTCOME_OK, nlohmann::json{{"rcs", rcs}}.dump(), h.Now());
     } else if (verb == "complete_id") {
       hrc_request_id other{args.at("seq").get<uint64_t>(), args.at("index").get<uint32_t>(), 0};
@@ -70,8 +70,9 @@ class TestPlugin final : public hrc::sdk::Plugin {
       h.Complete(r.id, HRC_OUTCOME_OK, "{not json", h.Now());
     } else if (verb == "propose") {
       std::string type = args.at("type").get<std::string>();
-      std::string bytes =
-          args.contains("raw") ? args["raw"].get<std::string>() : args.value("payload", nlohmann::json::object()).dump();
+      std::string bytes = args.contains("raw")
+                              ? args["raw"].get<std::string>()
+                              : args.value("payload", nlohmann::json::object()).dump();
       int rc = h.Propose(type.c_str(), bytes, args.value("vtime", int64_t{0}));
       h.Complete(r.id, HRC_OUTCOME_OK, nlohmann::json{{"rc", rc}}.dump(), h.Now());
     } else {
@@ -88,15 +89,21 @@ class TestPlugin final : public hrc::sdk::Plugin {
  private:
   std::mutex mu_;
   std::condition_variable cv_;
-  std::vector<hrc_request_id> remembered_;  // guarded by mu_
-  std::set<hrc_request_id, IdLess> cancelled_;    // guarded by mu_
+  std::vector<hrc_request_id> remembered_;      // guarded by mu_
+  std::set<hrc_request_id, IdLess> cancelled_;  // guarded by mu_
 };
 
 constexpr const char* kEvents[] = {"test.observed", nullptr};
-constexpr const char* kActions[] = {
-    TP_PREFIX ".echo",  TP_PREFIX ".throw",    TP_PREFIX ".never",   TP_PREFIX ".flush",
-    TP_PREFIX ".complete_id", TP_PREFIX ".hang", TP_PREFIX ".bad_json", TP_PREFIX ".propose",
-    "common.ping",      nullptr};
+constexpr const char* kActions[] = {TP_PREFIX ".echo",
+                                    TP_PREFIX ".throw",
+                                    TP_PREFIX ".never",
+                                    TP_PREFIX ".flush",
+                                    TP_PREFIX ".complete_id",
+                                    TP_PREFIX ".hang",
+                                    TP_PREFIX ".bad_json",
+                                    TP_PREFIX ".propose",
+                                    "common.ping",
+                                    nullptr};
 
 }  // namespace
 

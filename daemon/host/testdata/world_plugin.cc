@@ -4,11 +4,10 @@
 // at t; w.state answers at once with what it has seen (deliveries, resume data).
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/plugin.hpp"
 
@@ -25,7 +24,8 @@ class World final : public hrc::sdk::Plugin {
       hrc_vtime at = host().Now() + args.value("delay", int64_t{0});
       answers_.emplace(at, r.id);
     } else {
-      nlohmann::json s{{"delivered", delivered_}, {"resumed_last", resumed_last_},
+      nlohmann::json s{{"delivered", delivered_},
+                       {"resumed_last", resumed_last_},
                        {"resumed_events", resumed_events_}};
       host().Complete(r.id, HRC_OUTCOME_OK, s.dump(), host().Now());
     }

@@ -54,8 +54,16 @@ struct Instr {
   Opc op;
   int32_t arg = 0;
 };
+// A conjunct `descriptor == constant` or `result.field == constant` at the top-level && chain
+// of a guard: the guard can only hold when that value is taken (used by the overlap check).
+struct Pin {
+  bool field = false;
+  int32_t index = 0;
+  int32_t value = 0;
+};
 struct Expr {
   std::vector<Instr> code;  // empty = constant true (guards)
+  std::vector<Pin> pins;
   TypeInfo type;
   std::vector<int32_t> reads_desc;   // sorted, unique
   std::vector<int32_t> reads_field;  // sorted, unique

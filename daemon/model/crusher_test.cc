@@ -1,2 +1,311 @@
+// daemon/model/crusher_test.cc — config/models/crusher_unit.yaml driven by a scripted
+// allocation (paper 001): the model reads its tasks from config/cells/crusher/tasks.yaml,
+// completes all 28 tasks respecting the precedence, runs the shaft and motor branches at
+// the same time, and rejects a decision answering an out-of-date request by request id.
 #include <gtest/gtest.h>
-TEST(Placeholder, Builds) { EXPECT_TRUE(true); }
+#include <yaml-cpp/yaml.h>
+
+#include <cstdlib>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "daemon/model/model.h"
+
+namespace hrc::model {
+namespace {
+
+std::string SourceDir() {
+  const char* d = std::getenv("HRC_SOURCE_DIR");
+  return d ? d : ".";
+}
+
+struct TaskInfo {
+  std::string id, branch;
+  bool human_only = false;
+  std::vector<std::string> after;
+  int index = 0;
+};
+
+std::vector<TaskInfo> ReadTasks() {
+  YAML::Node root = YAML::LoadFile(SourceDir() + "/config/cells/crusher/tasks.yaml");
+  std::vector<TaskInfo> r;
+  int i = 0;
+  for (const auto& t : root["tasks"]) {
+    TaskInfo ti;
+    ti.id = t["id"].as<std::string>();
+    ti.branch = t["branch"].as<std::string>();
+    ti.human_only = t["human_only"].as<bool>();
+    for (const auto& a : t["after"]) ti.after.push_back(a.as<std::string>());
+    ti.index = ++i;
+    r.push_back(ti);
+  }
+  return r;
+}
+
+class CrusherRun {
+ public:
+  CrusherRun(const Model& m, std::vector<TaskInfo> tasks) : m_(m), tasks_(std::move(tasks)) {
+    s_ = InitialState(m_);
+    for (const auto& t : tasks_) {
+      // The script: human-only tasks to the worker; the motor branch to the robot; the
+      // shaft branch alternating (odd index worker, even index robot).
+      script_[t.id] = t.human_only ? "human"
+                      : t.branch == "motor" ? "robot"
+                      : (t.index % 2 ? "human" : "robot");
+      status_[t.id] = "pending";
+    }
+  }
+
+  const StepResult& Feed(Input in) {
+    in.seq = seq_++;
+    vtime_ += 1000000000;
+    in.vtime_ns = vtime_;
+    StepInPlace(m_, &s_, in, &r_);
+    if (!r_.ignored) {
+      if (in.kind == InputKind::kActionResult) outstanding_.erase(in.request_id);
+      for (const auto& id : r_.requests_cancelled) outstanding_.erase(id);
+      for (const auto& q : r_.requests) outstanding_[q.id] = q;
+      for (const auto& id : r_.timers_cancelled) timers_.erase(id);
+      for (const auto& t : r_.timers_armed) {
+        if (t.kind == TimerKind::kAfter) timers_.insert(t.id);
+      }
+      if (in.kind == InputKind::kTimer) timers_.erase(in.request_id);
+      for (const auto& t : r_.taken) Observe(t);
+    }
+    return r_;
+  }
+
+  // The scripted allocator: the first ready task the script gives to the asking agent.
+  Input Allocate(const ActionRequest& q) {
+    nlohmann::json args = nlohmann::json::parse(q.args_json);
+    std::string agent = args["agent"];
+    Input in;
+    in.kind = InputKind::kActionResult;
+    in.request_id = q.id;
+    bool any_left = false;
+    for (const auto& t : tasks_) {
+      std::string st = args["status"]["status_" + t.id];
+      if (st != "pending" || script_[t.id] != agent) continue;
+      any_left = true;
+      bool ready = true;
+      for (const auto& p : t.after) ready = ready && args["status"]["status_" + p] == "done";
+      if (ready) {
+        in.fields = {{"decision", "start"}, {"task", t.id}};
+        return in;
+      }
+    }
+    in.fields = {{"decision", any_left ? "wait" : "none"}, {"task", "T1"}};
+    return in;
+  }
+
+  bool Run(int max_inputs) {
+    Input start;
+    start.kind = InputKind::kStart;
+    Feed(start);
+    Input sig;
+    sig.kind = InputKind::kOperator;
+    sig.name = "start_signal";
+    EXPECT_FALSE(Feed(sig).ignored);
+    int n = 0;
+    for (; n < max_inputs && !s_.finished; ++n) {
+      // The worker presses "done" every third input while busy; the rest of the time the
+      // oldest request is answered; with nothing else to do, the oldest timer fires.
+      if (!human_task_.empty() && (n % 3 == 2 || outstanding_.empty())) {
+        Input done;
+        done.kind = InputKind::kHumanSignal;
+        done.name = "task_done";
+        EXPECT_FALSE(Feed(done).ignored) << r_.reason;
+        continue;
+      }
+      if (!outstanding_.empty()) {
+        ActionRequest q = outstanding_.begin()->second;
+        if (q.action == "allocation.allocate") {
+          EXPECT_FALSE(Feed(Allocate(q)).ignored) << r_.reason;
+        } else {
+          Input ok;
+          ok.kind = InputKind::kActionResult;
+          ok.request_id = q.id;
+          ok.fields = nlohmann::json::object();
+          EXPECT_FALSE(Feed(ok).ignored) << q.action << ": " << r_.reason;
+        }
+        continue;
+      }
+      if (!timers_.empty()) {
+        Input t;
+        t.kind = InputKind::kTimer;
+        t.request_id = *timers_.begin();
+        Feed(t);
+        continue;
+      }
+      ADD_FAILURE() << "stuck: nothing outstanding; active: "
+                    << StateToJson(m_, s_)["active"].dump();
+      return false;
+    }
+    return s_.finished;
+  }
+
+  void Observe(const Taken& t) {
+    std::string to(StateName(m_, t.to)), from(StateName(m_, t.from));
+    auto task_of = [](const std::string& state, const std::string& prefix) -> std::string {
+      auto p = state.find(prefix);
+      if (p == std::string::npos) return "";
+      std::string rest = state.substr(p + prefix.size());
+      return rest.substr(0, rest.find('.'));
+    };
+    std::string h = task_of(to, "assembly.human.instructing_");
+    std::string r = task_of(to, "assembly.robot.exec_");
+    for (const std::string& task : {h, r}) {
+      if (task.empty() || status_[task] != "pending") continue;
+      status_[task] = "running";
+      for (const auto& ti : tasks_) {
+        if (ti.id != task) continue;
+        for (const auto& p : ti.after) {
+          EXPECT_EQ(status_[p], "done") << task << " started before its predecessor " << p;
+        }
+        running_branch_[task.empty() ? "" : (h == task ? "human" : "robot")] = ti.branch;
+      }
+      started_order_.push_back(task);
+    }
+    if (!h.empty()) human_task_ = h;
+    if (!r.empty()) robot_task_ = r;
+    std::string hf = task_of(from, "assembly.human.instructing_");
+    if (!hf.empty() && to.find("instructing_") == std::string::npos) {
+      status_[hf] = "done";
+      human_task_.clear();
+      running_branch_.erase("human");
+    }
+    if (from.find("assembly.robot.exec_") == 0 && to.find("assembly.robot.exec_") != 0) {
+      std::string rf = task_of(from, "assembly.robot.exec_");
+      status_[rf] = "done";
+      robot_task_.clear();
+      running_branch_.erase("robot");
+    }
+    if (running_branch_.count("human") && running_branch_.count("robot") &&
+        running_branch_["human"] != running_branch_["robot"]) {
+      parallel_branches_ = true;
+    }
+  }
+
+  const Model& m_;
+  std::vector<TaskInfo> tasks_;
+  State s_;
+  StepResult r_;
+  uint64_t seq_ = 1;
+  int64_t vtime_ = 0;
+  std::map<RequestId, ActionRequest> outstanding_;
+  std::set<RequestId> timers_;
+  std::map<std::string, std::string> script_, status_, running_branch_;
+  std::string human_task_, robot_task_;
+  std::vector<std::string> started_order_;
+  bool parallel_branches_ = false;
+};
+
+std::shared_ptr<const Model> Crusher() {
+  auto m = LoadModelFile(SourceDir() + "/config/models/crusher_unit.yaml");
+  EXPECT_TRUE(m.ok()) << m.status().ToString();
+  return m.ok() ? *m : nullptr;
+}
+
+TEST(CrusherModel, LoadsFromTheTasksFile) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  auto tasks = ReadTasks();
+  ASSERT_EQ(tasks.size(), 28u);
+  ModelSummary s = Summarize(*m);
+  EXPECT_EQ(s.descriptors, 28);  // one status per task of the file
+  nlohmann::json j = ModelToJson(*m);
+  EXPECT_EQ(j["domains"]["task"].size(), 28u);
+  std::set<std::string> ids;
+  for (const auto& st : j["states"]) ids.insert(st["id"].get<std::string>());
+  for (const auto& t : tasks) {
+    EXPECT_TRUE(ids.count("assembly.human.instructing_" + t.id)) << t.id;
+    EXPECT_TRUE(ids.count("assembly.robot.exec_" + t.id)) << t.id;
+  }
+  // pick = move to object + grasp; place = move to target + release (T1).
+  EXPECT_TRUE(ids.count("assembly.robot.exec_T1.s0_move_to_object"));
+  EXPECT_TRUE(ids.count("assembly.robot.exec_T1.s1_grasp"));
+  EXPECT_TRUE(ids.count("assembly.robot.exec_T1.s2_move_to_target"));
+  EXPECT_TRUE(ids.count("assembly.robot.exec_T1.s3_release"));
+}
+
+TEST(CrusherModel, ScriptedAllocationCompletesAll28TasksInParallelBranches) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  CrusherRun run(*m, ReadTasks());
+  bool finished = run.Run(5000);
+  EXPECT_TRUE(finished) << "started " << run.started_order_.size() << " active "
+                        << StateToJson(*m, run.s_).dump();
+  ASSERT_TRUE(finished);
+  EXPECT_EQ(run.started_order_.size(), 28u);
+  nlohmann::json d = StateToJson(*m, run.s_)["descriptors"];
+  for (const auto& [k, v] : d.items()) EXPECT_EQ(v, "done") << k;
+  EXPECT_TRUE(run.parallel_branches_) << "shaft and motor tasks never ran at the same time";
+  EXPECT_EQ(ActiveStates(*m, run.s_), std::vector<std::string>{"done"});
+}
+
+TEST(CrusherModel, InstructionsToTheWorkerComeFromTheTasksFile) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  CrusherRun run(*m, ReadTasks());
+  Input start;
+  start.kind = InputKind::kStart;
+  run.Feed(start);
+  Input sig;
+  sig.kind = InputKind::kOperator;
+  sig.name = "start_signal";
+  const StepResult& r = run.Feed(sig);
+  ASSERT_EQ(r.requests.size(), 2u);  // one allocation request per agent
+  ActionRequest human = r.requests[0].args_json.find("\"human\"") != std::string::npos
+                            ? r.requests[0]
+                            : r.requests[1];
+  const StepResult& a = run.Feed(run.Allocate(human));
+  ASSERT_EQ(a.messages.size(), 1u);
+  EXPECT_EQ(a.messages[0].text, "Take the shaft and place it on the shaft in the shaft tray.");
+}
+
+TEST(CrusherModel, DecisionForAnOutOfDateRequestIsRejected) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  CrusherRun run(*m, ReadTasks());
+  Input start;
+  start.kind = InputKind::kStart;
+  run.Feed(start);
+  Input sig;
+  sig.kind = InputKind::kOperator;
+  sig.name = "start_signal";
+  StepResult r = run.Feed(sig);
+  ActionRequest human = r.requests[0], robot = r.requests[1];
+  if (human.args_json.find("\"human\"") == std::string::npos) std::swap(human, robot);
+  // The worker gets T1 and finishes it; the robot's request (sent before) is now stale:
+  // the model re-asked on task_finished, so the old request id is not pending any more.
+  run.Feed(run.Allocate(human));
+  Input done;
+  done.kind = InputKind::kHumanSignal;
+  done.name = "task_done";
+  const StepResult& f = run.Feed(done);
+  ASSERT_FALSE(f.ignored);
+  EXPECT_NE(std::find(f.requests_cancelled.begin(), f.requests_cancelled.end(), robot.id),
+            f.requests_cancelled.end());
+  Input stale;
+  stale.kind = InputKind::kActionResult;
+  stale.request_id = robot.id;
+  stale.fields = {{"decision", "start"}, {"task", "T2"}};
+  const StepResult& s = run.Feed(stale);
+  EXPECT_TRUE(s.ignored);
+  EXPECT_NE(s.reason.find("not pending"), std::string::npos) << s.reason;
+  // A decision naming a task that is not ready falls to the else branch (wait).
+  ActionRequest fresh = run.outstanding_.rbegin()->second;
+  Input wrong;
+  wrong.kind = InputKind::kActionResult;
+  wrong.request_id = fresh.id;
+  wrong.fields = {{"decision", "start"}, {"task", "T28"}};
+  const StepResult& w = run.Feed(wrong);
+  ASSERT_FALSE(w.ignored) << w.reason;
+  ASSERT_EQ(w.taken.size(), 1u);
+  EXPECT_NE(std::string(StateName(*m, w.taken[0].to)).find("waiting"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hrc::model

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <climits>
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -275,6 +276,17 @@ struct Compiler {
   std::string error;
   int err_pos = 0;
   bool needs_hint = false;
+  std::map<const Ast*, Pin> pins;  // `var == const` comparison nodes
+
+  void TopPins(const Ast& a, std::vector<Pin>* out) const {
+    if (a.kind == AK::kBin && a.name == "&&") {
+      TopPins(*a.kids[0], out);
+      TopPins(*a.kids[1], out);
+      return;
+    }
+    auto it = pins.find(&a);
+    if (it != pins.end()) out->push_back(it->second);
+  }
 
   bool Fail(const std::string& e, int pos) {
     if (error.empty()) {
@@ -422,6 +434,12 @@ struct Compiler {
     return true;
   }
 
+  static bool IsLeaf(const Ast& a) {
+    return a.kind == AK::kInt || a.kind == AK::kBool || a.kind == AK::kName ||
+           a.kind == AK::kField || (a.kind == AK::kSetLit);
+  }
+  static bool IsSingle(const Ast& a) { return IsLeaf(*a.kids[0]) && IsLeaf(*a.kids[1]); }
+
   bool Binary(const Ast& a, const TypeInfo* hint, std::vector<Instr>* code, TypeInfo* t,
               Expr* ex) {
     const std::string& op = a.name;
@@ -501,6 +519,17 @@ struct Compiler {
                       (eq ? "; compare values of one type" : "; '<' and friends take ints"),
                   a.pos);
     }
+    if (op == "==" && code->size() >= 2) {
+      const Instr& x = (*code)[code->size() - 2];
+      const Instr& y = (*code)[code->size() - 1];
+      auto var = [](const Instr& i) { return i.op == Opc::kDesc || i.op == Opc::kField; };
+      // Only when each side is a single instruction (a variable and a constant).
+      if (var(x) && y.op == Opc::kConst && IsSingle(a)) {
+        pins[&a] = Pin{x.op == Opc::kField, x.arg, y.arg};
+      } else if (x.op == Opc::kConst && var(y) && IsSingle(a)) {
+        pins[&a] = Pin{y.op == Opc::kField, y.arg, x.arg};
+      }
+    }
     Opc o = op == "==" ? Opc::kEq
             : op == "!=" ? Opc::kNe
             : op == "<"  ? Opc::kLt
@@ -575,6 +604,7 @@ bool CompileExpr(std::string_view text, const ExprScope& scope, const TypeInfo* 
     return false;
   }
   e.type = t;
+  c.TopPins(*ast, &e.pins);
   SortUnique(&e.reads_desc);
   SortUnique(&e.reads_field);
   *out = std::move(e);

@@ -756,7 +756,7 @@ class Loader {
   // ---------------------------------------------------------------------------------------
   // States
 
-  void BuildStates(const YNode& list, int32_t parent, const std::string& prefix, int depth) {
+  void BuildStates(const YNode& list, int32_t parent, const std::string prefix, int depth) {
     if (depth > 16) {
       Error(list, "states nested deeper than 16 levels");
       return;
@@ -896,7 +896,14 @@ class Loader {
       Error(at, "unknown state '" + name + "'; use a state id or a dotted path from the top");
       return -1;
     }
+    // Lexical scoping: the children of the source, then of each ancestor (siblings first);
+    // failing that, a state anywhere whose id is unique.
     for (int32_t scope = from; scope >= 0; scope = m_->states[scope].parent) {
+      for (int32_t c : m_->states[scope].children) {
+        if (m_->states[c].local == name) return c;
+      }
+    }
+    for (int32_t scope = 0; scope == 0; scope = -1) {
       std::vector<int32_t> found;
       for (int32_t k = scope; k < m_->states[scope].end; ++k) {
         if (m_->states[k].local == name) found.push_back(k);
@@ -904,7 +911,10 @@ class Loader {
       if (found.size() == 1) return found[0];
       if (found.size() > 1) {
         std::string list;
-        for (int32_t f : found) list += (list.empty() ? "" : ", ") + m_->states[f].id;
+        for (size_t f = 0; f < found.size() && f < 4; ++f) {
+          list += (list.empty() ? "" : ", ") + m_->states[found[f]].id;
+        }
+        if (found.size() > 4) list += ", ...";
         Error(at, "state name '" + name + "' is ambiguous here (" + list +
                       "); write its dotted path");
         return -1;
@@ -1390,9 +1400,22 @@ class Loader {
       ds.insert(e->reads_desc.begin(), e->reads_desc.end());
       fs.insert(e->reads_field.begin(), e->reads_field.end());
     }
+    for (const Pin& p : a.guard.pins) {
+      for (const Pin& q : b.guard.pins) {
+        if (p.field == q.field && p.index == q.index && p.value != q.value) return;  // disjoint
+      }
+    }
     uint64_t combos = 1;
     for (int32_t d : ds) vars.push_back({false, d, m_->descriptors[d].type});
     for (int32_t f : fs) vars.push_back({true, f, m_->events[a.event].fields[f].type});
+    for (Var& v : vars) {
+      // A pinned variable can only take its pinned value where both guards hold.
+      for (const Expr* e : {&a.guard, &b.guard}) {
+        for (const Pin& p : e->pins) {
+          if (p.field == v.field && p.index == v.index) v.type.min = v.type.max = p.value;
+        }
+      }
+    }
     for (const Var& v : vars) {
       combos *= DomainCount(v.type);
       if (combos > kMaxOverlapCombos) {

@@ -143,12 +143,31 @@ struct Ctx {
     }
   }
 
+  // A request or timer made earlier in this same step is withdrawn from the outputs
+  // instead of being reported as cancelled: the core never sees it.
+  void Withdraw(RequestId id) {
+    for (size_t i = 0; i < out.requests.size(); ++i) {
+      if (out.requests[i].id == id) {
+        out.requests.erase(out.requests.begin() + static_cast<std::ptrdiff_t>(i));
+        break;
+      }
+    }
+    for (size_t i = 0; i < out.timers_armed.size(); ++i) {
+      if (out.timers_armed[i].id == id) {
+        out.timers_armed.erase(out.timers_armed.begin() + static_cast<std::ptrdiff_t>(i));
+        break;
+      }
+    }
+  }
+
   // Drops pending requests and timers whose owner is no longer active.
   void CancelOrphans() {
     size_t k = 0;
     for (size_t i = 0; i < s.pending.size(); ++i) {
       if (TestBit(s.active, s.pending[i].owner)) {
         s.pending[k++] = s.pending[i];
+      } else if (s.pending[i].id.seq == in.seq) {
+        Withdraw(s.pending[i].id);
       } else {
         out.requests_cancelled.push_back(s.pending[i].id);
         out.timers_cancelled.push_back(s.pending[i].id);
@@ -159,6 +178,8 @@ struct Ctx {
     for (size_t i = 0; i < s.timers.size(); ++i) {
       if (TestBit(s.active, s.timers[i].owner)) {
         s.timers[k++] = s.timers[i];
+      } else if (s.timers[i].id.seq == in.seq) {
+        Withdraw(s.timers[i].id);
       } else {
         out.timers_cancelled.push_back(s.timers[i].id);
       }

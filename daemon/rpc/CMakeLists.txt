@@ -6,7 +6,8 @@ hrc_defaults(hrc_rpc)
 target_include_directories(hrc_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hrc_rpc PUBLIC hrc_api nlohmann_json::nlohmann_json Threads::Threads)
 
-target_link_libraries(hrcctl PRIVATE hrc_rpc)
+# hrcctl's socket commands (daemon/ctl/ctl_socket.cc) read hrcd.yaml for the socket path.
+target_link_libraries(hrcctl PRIVATE hrc_rpc yaml-cpp)
 
 hrc_test(rpc_request_test SOURCES request_test.cc LIBS hrc_rpc TIMEOUT 60)
 hrc_test(rpc_server_test SOURCES server_test.cc LIBS hrc_rpc TIMEOUT 120)

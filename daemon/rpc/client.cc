@@ -16,7 +16,7 @@ using nlohmann::json;
 std::string DefaultSocketPath() {
   const char* env = std::getenv("HRCD_SOCKET");
   if (env != nullptr && *env != '\0') return env;
-  return "/run/hrcd/hrcd.sock";
+  return "/var/lib/hrcd/hrcd.sock";
 }
 
 Result<std::unique_ptr<LineSocket>> LineSocket::Connect(const std::string& path) {

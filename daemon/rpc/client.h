@@ -18,7 +18,8 @@
 namespace hrc::rpc {
 
 // The socket path a client uses when none is given: $HRCD_SOCKET, else the default of
-// ServerOptions::path (/run/hrcd/hrcd.sock, as in config/hrcd.yaml's socket.path).
+// ServerOptions::path (/var/lib/hrcd/hrcd.sock: socket.path defaults to <data_dir>/hrcd.sock).
+// hrcctl also looks in hrcd.yaml (daemon/ctl/ctl_socket.cc).
 std::string DefaultSocketPath();
 
 // A connected Unix stream socket that sends bytes and receives '\n'-terminated lines.

@@ -24,12 +24,14 @@ namespace hrc::rpc {
 // Config section `socket:` of hrcd.yaml maps onto this one to one (docs/protocol.md
 // "Limits and configuration").
 struct ServerOptions {
-  // Path of the socket. Default: /run/hrcd/hrcd.sock (the core passes the configured one).
-  std::string path = "/run/hrcd/hrcd.sock";
+  // Path of the socket. Default: /var/lib/hrcd/hrcd.sock (hrcd.yaml's default
+  // <data_dir>/hrcd.sock; the core passes the configured one).
+  std::string path = "/var/lib/hrcd/hrcd.sock";
   // Mode of the socket file, set before listen(). Default: 0660 (owner and group).
   unsigned mode = 0660;
   // Peer uids allowed to call control methods. Default (empty here): root and the daemon's
-  // own effective uid. A test may set any list, e.g. {} plus allow_default_uids = false.
+  // own effective uid (hrcd.yaml `control_uids: []`). A test may exclude its own uid with
+  // allow_default_uids = false.
   std::vector<uid_t> allowed_uids;
   bool allow_default_uids = true;  // add 0 and geteuid() to allowed_uids. Default: true.
   // Longest request line in bytes, without the newline. Default: 1 MiB.

@@ -1,0 +1,350 @@
+// bench/api_bench.cc — requests/s and p50/p99 latency of daemon.status and state.get over
+// hrcd's socket (an in-process rpc::Server with a fake Backend), with 1 and 16 clients,
+// beside redis-server on a Unix socket answering GET of values of the same sizes.
+//
+// One client program drives both: the same blocking LineSocket (daemon/rpc/client.h)
+// speaks JSON-RPC to hrcd and RESP to Redis, and does the same work per request for each
+// (write the request, read the whole reply, check its first bytes; no JSON parsing), so
+// only the servers differ. The state.get reply is a realistic ~4 KB table-cell state; the
+// Redis values have exactly the byte sizes of hrcd's two result payloads.
+// redis-server is started by this program in a temporary directory
+// (--port 0 --unixsocket ... --save '' --appendonly no) and stopped at the end; without
+// it the Redis rows are skipped with a message. The summary at the end prints the ratios.
+#include <benchmark/benchmark.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "daemon/rpc/client.h"
+#include "daemon/rpc/server.h"
+
+namespace {
+
+using nlohmann::json;
+using hrc::rpc::LineSocket;
+
+// A state of the table cell as the core would publish it: FSM node, variables, in-flight
+// actions, recent transitions, hash. About 4 KB when encoded.
+json RealisticState() {
+  json vars = json::object();
+  for (int i = 0; i < 4; ++i) {
+    vars["leg" + std::to_string(i)] = {{"attached", i < 2}, {"pose", {0.41 * i, 0.2, 0.75}},
+                                       {"held_by", i == 1 ? "robot.left" : "none"}};
+  }
+  vars["tabletop"] = {{"placed", true}, {"pose", {0.5, 0.0, 0.72, 0.0, 0.0, 0.0, 1.0}}};
+  json history = json::array();
+  for (int i = 0; i < 24; ++i) {
+    history.push_back({{"seq", 1000 + i}, {"from", "s" + std::to_string(i)},
+                       {"to", "s" + std::to_string(i + 1)}, {"input", "perception.user_action"},
+                       {"vtime_ns", 1500000000LL * i}});
+  }
+  json inflight = json::array();
+  for (int i = 0; i < 3; ++i) {
+    inflight.push_back({{"request", {{"seq", 1023}, {"index", i}}},
+                        {"action", i ? "perception.track_hands" : "motion.hold_tabletop"},
+                        {"deadline_vtime_ns", 40000000000LL + i}, {"args", {{"arm", "left"}}}});
+  }
+  return {{"seq", 1024},
+          {"hash", std::string(64, 'a')},
+          {"run", "0b5f3c2e-run"},
+          {"vtime_ns", 36000000000LL},
+          {"state", {{"model", "table"}, {"node", "s24_robot_holds_tabletop"}, {"vars", vars},
+                     {"inflight", inflight}, {"recent", history}}}};
+}
+
+class BenchBackend : public hrc::rpc::Backend {
+ public:
+  BenchBackend() : state_(hrc::rpc::MakeJsonText(RealisticState())) {}
+  hrc::Result<json> Status() override {
+    return json{{"run", {{"id", "0b5f3c2e-run"}, {"started_seq", 1}}},
+                {"durable_seq", 1024},
+                {"queue_depth", 0},
+                {"fsync_latency_us", {{"p50", 310}, {"p99", 2400}, {"max", 4100}}},
+                {"plugins", json::array({{{"id", "speech"}, {"health", "ok"}},
+                                         {{"id", "script-world"}, {"health", "ok"}}})},
+                {"degraded", nullptr}};
+  }
+  hrc::Result<hrc::rpc::JsonText> StateGet() override { return state_; }
+  hrc::Result<hrc::rpc::JsonText> StateAt(uint64_t) override { return state_; }
+  hrc::Result<std::vector<hrc::rpc::Event>> EventsRange(uint64_t, uint64_t, uint64_t) override {
+    return std::vector<hrc::rpc::Event>{};
+  }
+  hrc::Result<hrc::rpc::JsonText> ModelGet(ModelFormat) override { return state_; }
+  hrc::Result<hrc::rpc::JsonText> PluginsList() override { return state_; }
+  hrc::Result<hrc::rpc::Subscription> Subscribe(std::shared_ptr<hrc::rpc::EventSink>) override {
+    return hrc::rpc::Subscription{1, 1024};
+  }
+  void Unsubscribe(hrc::rpc::SubscriptionId) override {}
+  void Control(hrc::rpc::ControlRequest, hrc::rpc::ControlDone done) override {
+    done(hrc::rpc::ControlReply{});
+  }
+  size_t state_bytes() const { return state_->size(); }
+
+ private:
+  hrc::rpc::JsonText state_;
+};
+
+struct Env {
+  std::string dir;
+  std::string hrcd_socket;
+  std::string redis_socket;
+  pid_t redis_pid = -1;
+  std::string redis_missing;  // why Redis rows are skipped
+  size_t status_bytes = 0, state_bytes = 0;
+  BenchBackend backend;
+  std::unique_ptr<hrc::rpc::Server> server;
+};
+Env* g_env = nullptr;
+
+// Latency samples (ns) per benchmark name, merged from every thread.
+std::mutex g_mu;
+std::map<std::string, std::vector<int64_t>> g_lat;
+std::map<std::string, double> g_rps;
+
+std::string FindRedis() {
+  const char* path = std::getenv("PATH");
+  std::string p = path ? path : "/usr/bin:/bin";
+  size_t start = 0;
+  while (start <= p.size()) {
+    size_t end = p.find(':', start);
+    std::string dir = p.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    std::string cand = dir + "/redis-server";
+    if (::access(cand.c_str(), X_OK) == 0) return cand;
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return "";
+}
+
+std::string RespCommand(const std::vector<std::string>& args) {
+  std::string out = "*" + std::to_string(args.size()) + "\r\n";
+  for (const std::string& a : args) out += "$" + std::to_string(a.size()) + "\r\n" + a + "\r\n";
+  return out;
+}
+
+bool StartRedis(Env* env) {
+  std::string bin = FindRedis();
+  if (bin.empty()) {
+    env->redis_missing = "redis-server not found in PATH (Debian package redis-server)";
+    return false;
+  }
+  env->redis_socket = env->dir + "/redis.sock";
+  std::string log = env->dir + "/redis.log";
+  pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl(bin.c_str(), bin.c_str(), "--port", "0", "--unixsocket", env->redis_socket.c_str(),
+            "--unixsocketperm", "700", "--save", "", "--appendonly", "no", "--daemonize", "no",
+            "--logfile", log.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  env->redis_pid = pid;
+  // Startup: poll for the socket (the benchmark's own setup, not a measurement).
+  for (int i = 0; i < 500; ++i) {
+    auto s = LineSocket::Connect(env->redis_socket);
+    if (s.ok()) {
+      for (const auto& [key, size] : {std::pair<std::string, size_t>{"status", env->status_bytes},
+                                      {"state", env->state_bytes}}) {
+        if (!(*s)->WriteAll(RespCommand({"SET", key, std::string(size, 'v')})).ok()) break;
+        auto ok = (*s)->ReadLine();
+        if (!ok.ok() || *ok != "+OK\r") {
+          env->redis_missing = "redis SET failed";
+          return false;
+        }
+      }
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  env->redis_missing = "redis-server did not open its socket within 5 s (see " + log + ")";
+  return false;
+}
+
+void StopRedis(Env* env) {
+  if (env->redis_pid > 0) {
+    ::kill(env->redis_pid, SIGTERM);
+    int st = 0;
+    ::waitpid(env->redis_pid, &st, 0);
+    env->redis_pid = -1;
+  }
+}
+
+enum class Target { kHrcd, kRedis };
+
+void Record(benchmark::State& state, const std::string& name, std::vector<int64_t>& lat) {
+  std::lock_guard lock(g_mu);
+  auto& all = g_lat[name];
+  all.insert(all.end(), lat.begin(), lat.end());
+  (void)state;
+}
+
+// One request per iteration on this thread's own connection.
+void BM_Request(benchmark::State& state, Target target, std::string method) {
+  const std::string name = std::string(target == Target::kHrcd ? "hrcd " : "redis ") + method +
+                           " x" + std::to_string(state.threads());
+  if (target == Target::kRedis && g_env->redis_pid < 0) {
+    state.SkipWithError(("skipped: " + g_env->redis_missing).c_str());
+    return;
+  }
+  auto sock = LineSocket::Connect(target == Target::kHrcd ? g_env->hrcd_socket
+                                                          : g_env->redis_socket);
+  if (!sock.ok()) {
+    state.SkipWithError(sock.status().ToString().c_str());
+    return;
+  }
+  std::string request;
+  if (target == Target::kHrcd) {
+    request = "{\"jsonrpc\":\"2.0\",\"id\":1,\"method\":\"" + method + "\"}\n";
+  } else {
+    request = RespCommand({"GET", method == "daemon.status" ? "status" : "state"});
+  }
+  std::vector<int64_t> lat;
+  lat.reserve(1 << 16);
+  size_t bytes = 0;
+  for (auto _ : state) {
+    auto t0 = std::chrono::steady_clock::now();
+    if (!(*sock)->WriteAll(request).ok()) {
+      state.SkipWithError("write failed");
+      break;
+    }
+    auto line = (*sock)->ReadLine();
+    if (!line.ok()) {
+      state.SkipWithError(line.status().ToString().c_str());
+      break;
+    }
+    if (target == Target::kHrcd) {
+      if (line->compare(0, 24, "{\"jsonrpc\":\"2.0\",\"id\":1,") != 0 ||
+          line->find("\"result\"") == std::string::npos) {
+        state.SkipWithError(("bad answer: " + line->substr(0, 100)).c_str());
+        break;
+      }
+      bytes += line->size() + 1;
+    } else {
+      if (line->empty() || (*line)[0] != '$') {
+        state.SkipWithError(("bad RESP answer: " + line->substr(0, 100)).c_str());
+        break;
+      }
+      size_t n = std::stoul(line->substr(1));
+      auto body = (*sock)->ReadExact(n + 2);
+      if (!body.ok()) {
+        state.SkipWithError("short RESP bulk");
+        break;
+      }
+      bytes += line->size() + 1 + n + 2;
+    }
+    lat.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::steady_clock::now() - t0)
+                      .count());
+  }
+  state.counters["req/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                               benchmark::Counter::kIsRate);
+  state.counters["reply_B"] = benchmark::Counter(
+      state.iterations() ? static_cast<double>(bytes) / state.iterations() : 0,
+      benchmark::Counter::kAvgThreads);
+  Record(state, name, lat);
+}
+
+// Captures req/s per run for the summary.
+class Reporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) {
+      auto it = r.counters.find("req/s");
+      if (it == r.counters.end() || r.error_occurred) continue;
+      std::string n = r.benchmark_name();
+      std::lock_guard lock(g_mu);
+      g_rps[n] = it->second.value;
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+};
+
+double Percentile(std::vector<int64_t> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
+  return v[i] / 1000.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Env env;
+  g_env = &env;
+  char tmpl[] = "/tmp/hrc-api-bench-XXXXXX";
+  if (::mkdtemp(tmpl) == nullptr) {
+    std::perror("mkdtemp");
+    return 2;
+  }
+  env.dir = tmpl;
+  env.hrcd_socket = env.dir + "/hrcd.sock";
+  hrc::rpc::ServerOptions o;
+  o.path = env.hrcd_socket;
+  auto server = hrc::rpc::Server::Start(o, &env.backend);
+  if (!server.ok()) {
+    std::fprintf(stderr, "api_bench: %s\n", server.status().ToString().c_str());
+    return 2;
+  }
+  env.server = std::move(*server);
+  // Sizes of the two result payloads, so Redis serves values of the same size.
+  {
+    auto c = hrc::rpc::Client::Connect(env.hrcd_socket);
+    auto st = (*c)->Call("daemon.status");
+    env.status_bytes = hrc::rpc::DumpJson(*st).size();
+    env.state_bytes = env.backend.state_bytes();
+  }
+  std::printf("state.get result: %zu bytes; daemon.status result: %zu bytes\n", env.state_bytes,
+              env.status_bytes);
+  if (!StartRedis(&env)) {
+    std::printf("Redis baseline skipped: %s\n", env.redis_missing.c_str());
+    StopRedis(&env);
+  }
+
+  for (const char* method : {"daemon.status", "state.get"}) {
+    for (int threads : {1, 16}) {
+      for (Target t : {Target::kHrcd, Target::kRedis}) {
+        std::string name = std::string(t == Target::kHrcd ? "hrcd/" : "redis/") + method;
+        benchmark::RegisterBenchmark(name.c_str(), BM_Request, t, std::string(method))
+            ->Threads(threads)
+            ->UseRealTime()
+            ->MinTime(1.0);
+      }
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  Reporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+
+  std::printf("\n%-28s %12s %10s %10s   %-8s\n", "summary", "req/s", "p50 us", "p99 us",
+              "hrcd/redis req/s");
+  for (const char* method : {"daemon.status", "state.get"}) {
+    for (int threads : {1, 16}) {
+      std::string suffix = " x" + std::to_string(threads);
+      std::string rn = "/real_time/threads:" + std::to_string(threads);
+      double h = g_rps[std::string("hrcd/") + method + rn];
+      double r = g_rps[std::string("redis/") + method + rn];
+      for (const char* who : {"hrcd ", "redis "}) {
+        std::string key = std::string(who) + method + suffix;
+        double rps = std::string(who) == "hrcd " ? h : r;
+        std::printf("%-28s %12.0f %10.1f %10.1f", key.c_str(), rps,
+                    Percentile(g_lat[key], 0.50), Percentile(g_lat[key], 0.99));
+        if (std::string(who) == "hrcd " && r > 0) std::printf("   %.2f (goal >= 0.5)", h / r);
+        std::printf("\n");
+      }
+    }
+  }
+  env.server->Stop();
+  StopRedis(&env);
+  std::filesystem::remove_all(env.dir);
+  return 0;
+}

@@ -20,3 +20,9 @@ if(TARGET plugins_speech_test)
   target_compile_definitions(plugins_speech_test PRIVATE
     HRC_SPEECH_SO="$<TARGET_FILE:hrc_speech>")
 endif()
+
+# The built-in speech plugin exports only hrc_plugin_entry (hrc_add_plugin's version script).
+add_test(NAME plugin_exports_only_entry_speech
+  COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:hrc_speech> -DNM=${CMAKE_NM}
+          -P ${PROJECT_SOURCE_DIR}/daemon/host/testdata/check_exports.cmake)
+set_tests_properties(plugin_exports_only_entry_speech PROPERTIES TIMEOUT 30)

@@ -41,6 +41,14 @@ if(HRC_BUILD_TESTS)
     HRC_TP_ABI2="$<TARGET_FILE:hrc_test_plugin_abi2>"
     HRC_TP_WORLD="$<TARGET_FILE:hrc_test_plugin_world>")
 
+  # hrc_add_plugin's version script: only hrc_plugin_entry is exported.
+  foreach(p a world)
+    add_test(NAME plugin_exports_only_entry_${p}
+      COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:hrc_test_plugin_${p}> -DNM=${CMAKE_NM}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/testdata/check_exports.cmake)
+    set_tests_properties(plugin_exports_only_entry_${p} PROPERTIES TIMEOUT 30)
+  endforeach()
+
   # The ABI headers compile as C11 (pedantic, warnings as errors) and as C++17 and C++20
   # (STYLE.md: CLAP's habit). The C++ tests also exercise the SDK's trampolines.
   add_executable(abi_headers_c11 abi_headers_c11_test.c)

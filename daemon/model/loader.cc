@@ -956,7 +956,7 @@ class Loader {
     int off = 0;
     if (!CompileExpr(text, Scope(event), expect, out, &err, &off)) {
       // Scalars on one line: the column of the offending character.
-      Error(at.line, at.col + off, what + ": " + err);
+      Error(at.line, at.col + (at.quoted ? 1 : 0) + off, what + ": " + err);
       return false;
     }
     return true;

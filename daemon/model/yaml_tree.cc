@@ -36,6 +36,7 @@ struct Converter {
       case YAML::NodeType::Scalar:
         out->kind = YNode::Kind::kScalar;
         out->scalar = in.Scalar();
+        out->quoted = in.Tag() == "!";
         return true;
       case YAML::NodeType::Sequence:
         out->kind = YNode::Kind::kSeq;

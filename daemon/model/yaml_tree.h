@@ -18,6 +18,7 @@ struct YNode {
   std::vector<YNode> seq;
   std::vector<std::pair<YNode, YNode>> map;  // keys are scalars; document order
   int line = 0, col = 0;                     // 1-based; 0 = synthesised
+  bool quoted = false;                       // a quoted scalar: its text starts at col + 1
 
   bool is_map() const { return kind == Kind::kMap; }
   bool is_seq() const { return kind == Kind::kSeq; }

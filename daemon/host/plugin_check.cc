@@ -9,6 +9,7 @@
 // Exit: 0 loaded (and the action completed ok), 1 the action failed or timed out,
 // 2 usage error or a plugin was refused.
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -47,7 +48,9 @@ class PrintingSink final : public hrc::host::HostSink {
     std::printf("notice    %s %s: %s\n", hrc::host::NoticeKindName(n.kind), n.plugin_id.c_str(),
                 n.message.c_str());
   }
-  hrc::host::VTime NowVtime() const override { return 0; }
+  hrc::host::VTime NowVtime() const override { return now.load(); }
+
+  std::atomic<hrc::host::VTime> now{0};  // virtual time, stepped by main for worlds
 
   std::optional<hrc::host::Outcome> Wait(std::chrono::milliseconds timeout) {
     std::unique_lock<std::mutex> l(mu_);
@@ -64,6 +67,9 @@ class PrintingSink final : public hrc::host::HostSink {
 // For the first, id-discovering load: says nothing.
 class QuietSink final : public hrc::host::HostSink {
  public:
+  QuietSink() = default;
+  QuietSink(const QuietSink&) = delete;
+  QuietSink& operator=(const QuietSink&) = delete;
   void OnProposal(hrc::host::Proposal) override {}
   void OnCompletion(hrc::host::Completion) override {}
   void OnHostNotice(hrc::host::Notice) override {}
@@ -135,6 +141,7 @@ int main(int argc, char** argv) {
     }
     if (!next) break;
     std::printf("advance   %s to %lld\n", who.c_str(), static_cast<long long>(*next));
+    sink.now = *next;
     (void)(*host)->Advance(who, *next);
   }
   auto outcome = sink.Wait(std::chrono::milliseconds(timeout_ms));

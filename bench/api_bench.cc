@@ -261,7 +261,7 @@ class Reporter : public benchmark::ConsoleReporter {
     for (const Run& r : runs) {
       auto it = r.counters.find("req/s");
       if (it == r.counters.end() || r.error_occurred) continue;
-      std::string n = r.benchmark_name();
+      std::string n = r.run_name.function_name + " x" + std::to_string(r.threads);
       std::lock_guard lock(g_mu);
       g_rps[n] = it->second.value;
     }
@@ -290,6 +290,9 @@ int main(int argc, char** argv) {
   env.hrcd_socket = env.dir + "/hrcd.sock";
   hrc::rpc::ServerOptions o;
   o.path = env.hrcd_socket;
+  // Socket threads of the server: hrcd's default (2) unless HRC_API_BENCH_THREADS says.
+  if (const char* t = std::getenv("HRC_API_BENCH_THREADS")) o.threads = std::atoi(t);
+  std::printf("server threads: %d\n", o.threads);
   auto server = hrc::rpc::Server::Start(o, &env.backend);
   if (!server.ok()) {
     std::fprintf(stderr, "api_bench: %s\n", server.status().ToString().c_str());
@@ -330,9 +333,8 @@ int main(int argc, char** argv) {
   for (const char* method : {"daemon.status", "state.get"}) {
     for (int threads : {1, 16}) {
       std::string suffix = " x" + std::to_string(threads);
-      std::string rn = "/real_time/threads:" + std::to_string(threads);
-      double h = g_rps[std::string("hrcd/") + method + rn];
-      double r = g_rps[std::string("redis/") + method + rn];
+      double h = g_rps[std::string("hrcd/") + method + suffix];
+      double r = g_rps[std::string("redis/") + method + suffix];
       for (const char* who : {"hrcd ", "redis "}) {
         std::string key = std::string(who) + method + suffix;
         double rps = std::string(who) == "hrcd " ? h : r;

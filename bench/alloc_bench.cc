@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -40,6 +41,7 @@ struct Args {
   bool quick = false;
   std::string filter, json_out, instances_dir;
   double exact_limit_s = 10;
+  int seeds = 10;  // per (family, size) in study A
 };
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
@@ -164,13 +166,16 @@ int main(int argc, char** argv) {
     else if (s == "--json" && i + 1 < argc) a.json_out = argv[++i];
     else if (s == "--instances" && i + 1 < argc) a.instances_dir = argv[++i];
     else if (s == "--exact-limit" && i + 1 < argc) a.exact_limit_s = std::atof(argv[++i]);
+    else if (s == "--seeds" && i + 1 < argc) a.seeds = std::max(1, std::atoi(argv[++i]));
     else {
       std::fprintf(stderr, "usage: alloc_bench [--quick] [--filter SUBSTR] [--json FILE] "
-                           "[--instances DIR] [--exact-limit S]\n");
+                           "[--instances DIR] [--exact-limit S] [--seeds N]\n");
       return 2;
     }
   }
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const auto t_all = Clock::now();
+  const std::clock_t cpu0 = std::clock();
   std::vector<Row> rows;
 
   // --- Crusher: the paper's figures beside ours (calibration, not reproduction) ---
@@ -233,7 +238,7 @@ int main(int argc, char** argv) {
 
   // --- Study A: generated, makespan only ---
   const std::vector<int> sizes = a.quick ? std::vector<int>{10, 20} : std::vector<int>{10, 20, 30, 50, 100};
-  const int seeds = a.quick ? 2 : 10;
+  const int seeds = a.quick ? 2 : a.seeds;
   const double densities[] = {0.1, 0.3, 0.6}, slowdowns[] = {1.0, 1.5, 2.5}, shares[] = {0.1, 0.4};
   std::map<std::string, Agg> fam_agg;
   std::map<int, std::vector<double>> first_ms;  // size -> planned first-decision times
@@ -390,6 +395,7 @@ int main(int argc, char** argv) {
     }
     std::ofstream(a.json_out) << out.dump(1) << "\n";
   }
-  std::printf("\nwhole benchmark: %.1f s (goal < 600 s)\n", Seconds(t_all, Clock::now()));
+  std::printf("\nwhole benchmark: %.1f s wall, %.1f s CPU (goal < 600 s)\n", Seconds(t_all, Clock::now()),
+              static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC);
   return 0;
 }

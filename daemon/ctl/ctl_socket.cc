@@ -297,7 +297,12 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     }
   });
 
-  CLI::App* model = app.add_subcommand("model", "the cell's task model (JSON, or --dot)");
+  // `hrcctl model FILE` (ctl_model.cc, offline) registers first and owns the name; the
+  // daemon's model is then `hrcctl daemon-model` (see docs/protocol.md "hrcctl").
+  const bool offline_model =
+      !app.get_subcommands([](CLI::App* a) { return a->get_name() == "model"; }).empty();
+  CLI::App* model = app.add_subcommand(offline_model ? "daemon-model" : "model",
+                                       "the running cell's task model from hrcd (JSON, or --dot)");
   AddCommon(model, &o->common);
   model->add_flag("--dot", o->dot, "Graphviz DOT (pipe to `dot -Tsvg`)");
   model->callback([o, exit_code] {

@@ -990,6 +990,12 @@ class Server::Impl {
     std::shared_ptr<Connection> conn;
     {
       std::lock_guard lock(s.conns_mu);
+      if (stopping_) {  // Stop() has taken its list of connections
+        s.clients--;
+        asio::error_code ignored;
+        sock.close(ignored);
+        return;
+      }
       uint64_t id = s.next_conn_id++;
       conn = std::make_shared<Connection>(shared_, strand, std::move(sock), id, peer);
       s.conns[id] = conn;
@@ -1000,7 +1006,10 @@ class Server::Impl {
   void Stop() {
     if (stopped_) return;
     stopped_ = true;
-    stopping_ = true;
+    {
+      std::lock_guard lock(shared_->conns_mu);
+      stopping_ = true;
+    }
     {
       // From here no backend thread can reach a connection (Shared::life_mu).
       std::lock_guard lock(shared_->life_mu);

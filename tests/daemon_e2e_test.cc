@@ -7,6 +7,7 @@
 //  - hrcctl replay --verify passes; --model with an edited model diverges at the
 //    first step whose message changed; a log with an altered step record fails.
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>

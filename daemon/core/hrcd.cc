@@ -59,6 +59,9 @@ int main(int argc, char** argv) {
   app.add_flag("--new-run", new_run, "begin a new run (a new run-start record)");
   app.add_flag("--realtime", realtime, "virtual time follows the wall clock");
   CLI11_PARSE(app, argc, argv);
+  // Line-buffered even into a file: plugins (speech) print on stdout too, and a
+  // log followed with tail -F must show each line as it happens.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   if (!config.empty()) o.config_file = config;
   if (!data_dir.empty()) o.data_dir = data_dir;
   if (!socket_path.empty()) o.socket_path = socket_path;
@@ -73,6 +76,7 @@ int main(int argc, char** argv) {
   }
   spdlog::set_level(spdlog::level::from_str(cfg->log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  spdlog::flush_on(spdlog::level::info);
   if (check) {
     auto m = hrc::model::LoadModelText(cfg->cell.model_text, cfg->cell.model_path,
                                        std::filesystem::path(cfg->cell.model_path).parent_path());

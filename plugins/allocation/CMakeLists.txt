@@ -35,5 +35,7 @@ if(TARGET hrc_allocation)
            TIMEOUT 60)
   if(TARGET alloc_plugin_test)
     add_dependencies(alloc_plugin_test hrc_allocation)
+    target_compile_definitions(alloc_plugin_test PRIVATE
+      HRC_ALLOCATION_SO="$<TARGET_FILE:hrc_allocation>")
   endif()
 endif()

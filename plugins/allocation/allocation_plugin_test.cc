@@ -5,7 +5,6 @@
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <string>
 
 #include "hrc/plugin.h"
@@ -40,9 +39,7 @@ hrc_status FrameGet(void*, uint64_t, hrc_frame*) { return HRC_E_UNSUPPORTED; }
 void FrameRelease(void*, uint64_t) {}
 
 TEST(AllocationPlugin, LoadsAndAnswersLikeTheLibrary) {
-  const char* bin = std::getenv("HRC_BINARY_DIR");
-  ASSERT_NE(bin, nullptr);
-  std::string path = std::string(bin) + "/plugins/allocation/hrc_allocation.so";
+  const std::string path = HRC_ALLOCATION_SO;  // set by CMakeLists.txt
   void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   ASSERT_NE(h, nullptr) << dlerror();
   using Entry = const hrc_plugin_descriptor* (*)();

@@ -149,7 +149,17 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
         rep.divergence = d;
         break;
       }
-      std::string diff = FirstDifference(*payload, *expected);
+      // Under a what-if model every state hash differs (the canonical state
+      // encodes the model's hash), so compare behaviour: every field but it.
+      std::string diff;
+      if (what_if) {
+        nlohmann::json a = *payload, b = *expected;
+        a.erase("state_hash");
+        b.erase("state_hash");
+        diff = FirstDifference(a, b);
+      } else {
+        diff = FirstDifference(*payload, *expected);
+      }
       ++rep.steps_checked;
       if (!diff.empty()) {
         Divergence d;

@@ -47,7 +47,10 @@ using PureRerun = std::function<std::optional<nlohmann::json>(
 
 struct ReplayOptions {
   std::optional<uint64_t> until;           // stop after this seq and report the state
-  std::string model_file;                  // what-if: fold under this model instead
+  // What-if: fold under this model instead. Its step records are compared without
+  // `state_hash` (the canonical state encodes the model's hash, so every hash
+  // differs); a divergence is then a difference in behaviour.
+  std::string model_file;
   PureRerun pure_rerun;                    // Default: none. NOT YET CALLED: reserved
                                            // for the allocation plugin (issue 5)
 };

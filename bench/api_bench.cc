@@ -31,36 +31,44 @@
 
 namespace {
 
-using nlohmann::json;
 using hrc::rpc::LineSocket;
+using nlohmann::json;
 
 // A state of the table cell as the core would publish it: FSM node, variables, in-flight
 // actions, recent transitions, hash. About 4 KB when encoded.
 json RealisticState() {
   json vars = json::object();
   for (int i = 0; i < 4; ++i) {
-    vars["leg" + std::to_string(i)] = {{"attached", i < 2}, {"pose", {0.41 * i, 0.2, 0.75}},
+    vars["leg" + std::to_string(i)] = {{"attached", i < 2},
+                                       {"pose", {0.41 * i, 0.2, 0.75}},
                                        {"held_by", i == 1 ? "robot.left" : "none"}};
   }
   vars["tabletop"] = {{"placed", true}, {"pose", {0.5, 0.0, 0.72, 0.0, 0.0, 0.0, 1.0}}};
   json history = json::array();
   for (int i = 0; i < 24; ++i) {
-    history.push_back({{"seq", 1000 + i}, {"from", "s" + std::to_string(i)},
-                       {"to", "s" + std::to_string(i + 1)}, {"input", "perception.user_action"},
+    history.push_back({{"seq", 1000 + i},
+                       {"from", "s" + std::to_string(i)},
+                       {"to", "s" + std::to_string(i + 1)},
+                       {"input", "perception.user_action"},
                        {"vtime_ns", 1500000000LL * i}});
   }
   json inflight = json::array();
   for (int i = 0; i < 3; ++i) {
     inflight.push_back({{"request", {{"seq", 1023}, {"index", i}}},
                         {"action", i ? "perception.track_hands" : "motion.hold_tabletop"},
-                        {"deadline_vtime_ns", 40000000000LL + i}, {"args", {{"arm", "left"}}}});
+                        {"deadline_vtime_ns", 40000000000LL + i},
+                        {"args", {{"arm", "left"}}}});
   }
   return {{"seq", 1024},
           {"hash", std::string(64, 'a')},
           {"run", "0b5f3c2e-run"},
           {"vtime_ns", 36000000000LL},
-          {"state", {{"model", "table"}, {"node", "s24_robot_holds_tabletop"}, {"vars", vars},
-                     {"inflight", inflight}, {"recent", history}}}};
+          {"state",
+           {{"model", "table"},
+            {"node", "s24_robot_holds_tabletop"},
+            {"vars", vars},
+            {"inflight", inflight},
+            {"recent", history}}}};
 }
 
 class BenchBackend : public hrc::rpc::Backend {
@@ -196,8 +204,8 @@ void BM_Request(benchmark::State& state, Target target, std::string method) {
     state.SkipWithError(("skipped: " + g_env->redis_missing).c_str());
     return;
   }
-  auto sock = LineSocket::Connect(target == Target::kHrcd ? g_env->hrcd_socket
-                                                          : g_env->redis_socket);
+  auto sock =
+      LineSocket::Connect(target == Target::kHrcd ? g_env->hrcd_socket : g_env->redis_socket);
   if (!sock.ok()) {
     state.SkipWithError(sock.status().ToString().c_str());
     return;
@@ -242,15 +250,15 @@ void BM_Request(benchmark::State& state, Target target, std::string method) {
       }
       bytes += line->size() + 1 + n + 2;
     }
-    lat.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                      std::chrono::steady_clock::now() - t0)
-                      .count());
+    lat.push_back(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0)
+            .count());
   }
-  state.counters["req/s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                               benchmark::Counter::kIsRate);
-  state.counters["reply_B"] = benchmark::Counter(
-      state.iterations() ? static_cast<double>(bytes) / state.iterations() : 0,
-      benchmark::Counter::kAvgThreads);
+  state.counters["req/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["reply_B"] =
+      benchmark::Counter(state.iterations() ? static_cast<double>(bytes) / state.iterations() : 0,
+                         benchmark::Counter::kAvgThreads);
   Record(state, name, lat);
 }
 
@@ -338,8 +346,8 @@ int main(int argc, char** argv) {
       for (const char* who : {"hrcd ", "redis "}) {
         std::string key = std::string(who) + method + suffix;
         double rps = std::string(who) == "hrcd " ? h : r;
-        std::printf("%-28s %12.0f %10.1f %10.1f", key.c_str(), rps,
-                    Percentile(g_lat[key], 0.50), Percentile(g_lat[key], 0.99));
+        std::printf("%-28s %12.0f %10.1f %10.1f", key.c_str(), rps, Percentile(g_lat[key], 0.50),
+                    Percentile(g_lat[key], 0.99));
         if (std::string(who) == "hrcd " && r > 0) std::printf("   %.2f (goal >= 0.5)", h / r);
         std::printf("\n");
       }

@@ -79,9 +79,12 @@ void AddCommon(CLI::App* cmd, Common* c) {
 
 int ExitFor(const Status& s) {
   switch (s.code()) {
-    case Code::kInvalidArgument: return kExitUsage;
-    case Code::kUnavailable: return kExitUnreachable;
-    default: return kExitCheckFailed;
+    case Code::kInvalidArgument:
+      return kExitUsage;
+    case Code::kUnavailable:
+      return kExitUnreachable;
+    default:
+      return kExitCheckFailed;
   }
 }
 
@@ -108,8 +111,8 @@ std::optional<json> CallOrSay(rpc::Client& client, const char* method, const jso
   if (!r.ok()) {
     std::fprintf(stderr, "hrcctl: %s\n", r.status().message().c_str());
     *exit_code = ExitFor(r.status());
-    if (r.status().code() == Code::kUnavailable && r.status().message().find("closed") !=
-                                                       std::string::npos) {
+    if (r.status().code() == Code::kUnavailable &&
+        r.status().message().find("closed") != std::string::npos) {
       *exit_code = kExitUnreachable;
     }
     return std::nullopt;
@@ -140,9 +143,8 @@ void PrintStatus(const json& s) {
     std::cout << "fsync µs      p50 " << Str(f, "p50") << "  p99 " << Str(f, "p99") << "  max "
               << Str(f, "max") << "\n";
   }
-  std::cout << "degraded      " << (s.value("degraded", json()).is_null() ? "no"
-                                                                          : Str(s, "degraded"))
-            << "\n";
+  std::cout << "degraded      "
+            << (s.value("degraded", json()).is_null() ? "no" : Str(s, "degraded")) << "\n";
   if (s.contains("plugins") && s["plugins"].is_array()) {
     for (const json& p : s["plugins"]) {
       std::cout << "plugin        " << Str(p, "id") << ": " << Str(p, "health") << "\n";
@@ -222,15 +224,17 @@ void AddControl(CLI::App& app, const char* name, const char* method, const char*
     json params = json::object();
     if (!o->reason.empty()) params["reason"] = o->reason;
     if (!o->request_id.empty()) params["request_id"] = o->request_id;
-    if (auto r = CallOrSay(*client, method, params, exit_code)) PrintControl(*r, o->common, exit_code);
+    if (auto r = CallOrSay(*client, method, params, exit_code))
+      PrintControl(*r, o->common, exit_code);
   });
 }
 
 void AddSocketCommands(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<Opts>();
 
-  CLI::App* status = app.add_subcommand("status", "daemon status: run, durable seq, queue, "
-                                                  "fsync latency, plugin health, degraded");
+  CLI::App* status = app.add_subcommand("status",
+                                        "daemon status: run, durable seq, queue, "
+                                        "fsync latency, plugin health, degraded");
   AddCommon(status, &o->common);
   status->callback([o, exit_code] {
     auto client = ConnectOrSay(o->common, exit_code);
@@ -251,8 +255,9 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     if (r) o->common.json ? PrintJson(*r) : PrintPretty(*r);
   });
 
-  CLI::App* events = app.add_subcommand("events", "durable events, one per line; --follow "
-                                                  "streams new ones");
+  CLI::App* events = app.add_subcommand("events",
+                                        "durable events, one per line; --follow "
+                                        "streams new ones");
   AddCommon(events, &o->common);
   events->add_option("--from", o->from, "first seq (default: the first; with --follow: now)");
   events->add_option("--to", o->to, "last seq (default: the durable end)");
@@ -318,8 +323,9 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     }
   });
 
-  CLI::App* plugins = app.add_subcommand("plugins", "loaded plugins: id, version, kind, "
-                                                    "health, actions");
+  CLI::App* plugins = app.add_subcommand("plugins",
+                                         "loaded plugins: id, version, kind, "
+                                         "health, actions");
   AddCommon(plugins, &o->common);
   plugins->callback([o, exit_code] {
     auto client = ConnectOrSay(o->common, exit_code);
@@ -333,12 +339,14 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     }
   });
 
-  CLI::App* signal = app.add_subcommand("signal", "send a human signal, e.g. `signal done` "
-                                                  "or `signal done leg=2`");
+  CLI::App* signal = app.add_subcommand("signal",
+                                        "send a human signal, e.g. `signal done` "
+                                        "or `signal done leg=2`");
   AddCommon(signal, &o->common);
   signal->add_option("name", o->name, "the signal the task model declares")->required();
-  signal->add_option("args", o->args, "key=value pairs (values parsed as JSON when they "
-                                      "parse), or one JSON object");
+  signal->add_option("args", o->args,
+                     "key=value pairs (values parsed as JSON when they "
+                     "parse), or one JSON object");
   signal->add_option("--request-id", o->request_id,
                      "idempotency key: a retry with the same id gets the first answer");
   signal->callback([o, exit_code] {
@@ -365,8 +373,7 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
              exit_code);
   CLI::App* run = app.add_subcommand("run", "runs of the cell");
   run->require_subcommand(1);
-  AddControl(*run, "new", "run.new", "begin a new run (appends a run-start record)", o,
-             exit_code);
+  AddControl(*run, "new", "run.new", "begin a new run (appends a run-start record)", o, exit_code);
 }
 
 }  // namespace

@@ -130,8 +130,10 @@ Result<json> Client::Call(std::string_view method, const json& params, RpcError*
   if (!raw.ok()) return raw.status();
   json reply = json::parse(*raw, nullptr, false);
   if (reply.is_discarded() || !reply.is_object()) {
-    return Internal(std::string(method) + ": the daemon answered something that is not a "
-                                          "JSON object: " + raw->substr(0, 200));
+    return Internal(std::string(method) +
+                    ": the daemon answered something that is not a "
+                    "JSON object: " +
+                    raw->substr(0, 200));
   }
   if (auto e = reply.find("error"); e != reply.end()) {
     RpcError err;
@@ -143,18 +145,33 @@ Result<json> Client::Call(std::string_view method, const json& params, RpcError*
       case kInvalidParams:
       case kInvalidRequest:
       case kParseError:
-      case kMethodNotFound: code = Code::kInvalidArgument; break;
-      case kNotFound: code = Code::kNotFound; break;
+      case kMethodNotFound:
+        code = Code::kInvalidArgument;
+        break;
+      case kNotFound:
+        code = Code::kNotFound;
+        break;
       case kUnavailable:
-      case kShuttingDown: code = Code::kUnavailable; break;
-      case kLimitExceeded: code = Code::kResourceExhausted; break;
-      case kDeadlineExceeded: code = Code::kDeadlineExceeded; break;
-      case kDataLoss: code = Code::kDataLoss; break;
-      case kInternalError: code = Code::kInternal; break;
-      default: break;
+      case kShuttingDown:
+        code = Code::kUnavailable;
+        break;
+      case kLimitExceeded:
+        code = Code::kResourceExhausted;
+        break;
+      case kDeadlineExceeded:
+        code = Code::kDeadlineExceeded;
+        break;
+      case kDataLoss:
+        code = Code::kDataLoss;
+        break;
+      case kInternalError:
+        code = Code::kInternal;
+        break;
+      default:
+        break;
     }
-    return Status(code, std::string(method) + ": error " + std::to_string(err.code) + ": " +
-                            err.message);
+    return Status(code,
+                  std::string(method) + ": error " + std::to_string(err.code) + ": " + err.message);
   }
   if (reply.value("id", json()) != json(id)) {
     return Internal(std::string(method) + ": answer for id " + DumpJson(reply.value("id", json())) +
@@ -174,8 +191,7 @@ Result<json> Client::NextNotification() {
     if (!line.ok()) return line.status();
     json j = json::parse(*line, nullptr, false);
     if (j.is_discarded() || !j.is_object()) {
-      return Internal("the daemon sent a line that is not a JSON object: " +
-                      line->substr(0, 200));
+      return Internal("the daemon sent a line that is not a JSON object: " + line->substr(0, 200));
     }
     if (j.contains("method") && !j.contains("id")) return j;
     // An unsolicited answer (e.g. the too-many-clients error): report it.

@@ -7,10 +7,9 @@
 #include <cstddef>
 #include <deque>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
 
 #include "daemon/rpc/request.h"
 #include "hrc/status.hpp"

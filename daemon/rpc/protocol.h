@@ -19,19 +19,19 @@ inline constexpr int kProtocolVersion = 1;
 
 // Every method of docs/protocol.md. kControl methods need an allowed peer uid.
 enum class Method {
-  kDaemonStatus,    // daemon.status
-  kStateGet,        // state.get
-  kStateAt,         // state.at {seq}
-  kEventsRange,     // events.range {from, to?, limit?}
+  kDaemonStatus,       // daemon.status
+  kStateGet,           // state.get
+  kStateAt,            // state.at {seq}
+  kEventsRange,        // events.range {from, to?, limit?}
   kEventsSubscribe,    // events.subscribe {from?}  → then events.event notifications
   kEventsUnsubscribe,  // events.unsubscribe {subscription}
-  kModelGet,        // model.get {format?: "json"|"dot"}
-  kPluginsList,     // plugins.list
-  kHumanSignal,     // human.signal {name, args?, request_id?}        (control)
-  kCellPause,       // cell.pause {request_id?, reason?}               (control)
-  kCellResume,      // cell.resume {request_id?, reason?}              (control)
-  kCellAbort,       // cell.abort {request_id?, reason?}               (control)
-  kRunNew,          // run.new {request_id?, reason?}                  (control)
+  kModelGet,           // model.get {format?: "json"|"dot"}
+  kPluginsList,        // plugins.list
+  kHumanSignal,        // human.signal {name, args?, request_id?}        (control)
+  kCellPause,          // cell.pause {request_id?, reason?}               (control)
+  kCellResume,         // cell.resume {request_id?, reason?}              (control)
+  kCellAbort,          // cell.abort {request_id?, reason?}               (control)
+  kRunNew,             // run.new {request_id?, reason?}                  (control)
 };
 
 struct MethodInfo {
@@ -81,35 +81,46 @@ constexpr std::string_view MethodName(Method m) {
 // JSON-RPC 2.0 error codes. -32700..-32600 are the standard's; -32000..-32099 are the
 // "server error" range, ours documented in docs/protocol.md "Errors".
 enum ErrorCode : int {
-  kParseError = -32700,      // not JSON, bad UTF-8, number out of range, nesting too deep
-  kInvalidRequest = -32600,  // JSON but not a JSON-RPC 2.0 request; batch too large/empty
-  kMethodNotFound = -32601,  // unknown or reserved (allocation.*) method
-  kInvalidParams = -32602,   // missing/extra/wrong-typed param, bad value
-  kInternalError = -32603,   // a bug in hrcd (Code::kInternal)
-  kPermissionDenied = -32001,   // control method from a peer uid not allowed by config
-  kNotFound = -32002,           // Code::kNotFound: seq past the durable end, unknown id
-  kUnavailable = -32003,        // Code::kUnavailable: queue full, store read-only; retry
-  kFailedPrecondition = -32004, // Code::kFailedPrecondition: the cell must be fixed first
-  kLimitExceeded = -32005,      // a server limit: line length, clients, in-flight requests
-  kDeadlineExceeded = -32006,   // Code::kDeadlineExceeded
-  kDataLoss = -32007,           // Code::kDataLoss: the daemon is stopping
-  kShuttingDown = -32008,       // the server is stopping; reconnect later
+  kParseError = -32700,          // not JSON, bad UTF-8, number out of range, nesting too deep
+  kInvalidRequest = -32600,      // JSON but not a JSON-RPC 2.0 request; batch too large/empty
+  kMethodNotFound = -32601,      // unknown or reserved (allocation.*) method
+  kInvalidParams = -32602,       // missing/extra/wrong-typed param, bad value
+  kInternalError = -32603,       // a bug in hrcd (Code::kInternal)
+  kPermissionDenied = -32001,    // control method from a peer uid not allowed by config
+  kNotFound = -32002,            // Code::kNotFound: seq past the durable end, unknown id
+  kUnavailable = -32003,         // Code::kUnavailable: queue full, store read-only; retry
+  kFailedPrecondition = -32004,  // Code::kFailedPrecondition: the cell must be fixed first
+  kLimitExceeded = -32005,       // a server limit: line length, clients, in-flight requests
+  kDeadlineExceeded = -32006,    // Code::kDeadlineExceeded
+  kDataLoss = -32007,            // Code::kDataLoss: the daemon is stopping
+  kShuttingDown = -32008,        // the server is stopping; reconnect later
 };
 
 // The JSON-RPC error code a Backend Status maps to (docs/protocol.md "Errors").
 constexpr int ErrorCodeFor(Code c) {
   switch (c) {
-    case Code::kOk: return kInternalError;  // never sent: ok is a result
-    case Code::kInvalidArgument: return kInvalidParams;
-    case Code::kNotFound: return kNotFound;
-    case Code::kAlreadyExists: return kFailedPrecondition;
-    case Code::kFailedPrecondition: return kFailedPrecondition;
-    case Code::kUnavailable: return kUnavailable;
-    case Code::kResourceExhausted: return kLimitExceeded;
-    case Code::kDeadlineExceeded: return kDeadlineExceeded;
-    case Code::kDataLoss: return kDataLoss;
-    case Code::kInternal: return kInternalError;
-    case Code::kCancelled: return kShuttingDown;
+    case Code::kOk:
+      return kInternalError;  // never sent: ok is a result
+    case Code::kInvalidArgument:
+      return kInvalidParams;
+    case Code::kNotFound:
+      return kNotFound;
+    case Code::kAlreadyExists:
+      return kFailedPrecondition;
+    case Code::kFailedPrecondition:
+      return kFailedPrecondition;
+    case Code::kUnavailable:
+      return kUnavailable;
+    case Code::kResourceExhausted:
+      return kLimitExceeded;
+    case Code::kDeadlineExceeded:
+      return kDeadlineExceeded;
+    case Code::kDataLoss:
+      return kDataLoss;
+    case Code::kInternal:
+      return kInternalError;
+    case Code::kCancelled:
+      return kShuttingDown;
   }
   return kInternalError;
 }

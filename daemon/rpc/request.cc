@@ -37,7 +37,9 @@ size_t NestingDepth(std::string_view s, size_t limit) {
       continue;
     }
     switch (c) {
-      case '"': in_string = true; break;
+      case '"':
+        in_string = true;
+        break;
       case '[':
       case '{':
         max_depth = std::max(max_depth, ++depth);
@@ -47,7 +49,8 @@ size_t NestingDepth(std::string_view s, size_t limit) {
       case '}':
         if (depth > 0) --depth;
         break;
-      default: break;
+      default:
+        break;
     }
   }
   return max_depth;
@@ -131,8 +134,7 @@ std::optional<RpcError> GetString(std::string_view method, const json& params, c
   return std::nullopt;
 }
 
-std::optional<RpcError> ValidateParams(const json& params, const ParseLimits& limits,
-                                       Request* r) {
+std::optional<RpcError> ValidateParams(const json& params, const ParseLimits& limits, Request* r) {
   const std::string_view m = r->info->name;
   switch (r->info->method) {
     case Method::kDaemonStatus:
@@ -181,9 +183,9 @@ std::optional<RpcError> ValidateParams(const json& params, const ParseLimits& li
       } else if (*it == "dot") {
         r->format = Backend::ModelFormat::kDot;
       } else {
-        return Err(kInvalidParams,
-                   std::string(m) + ": param \"format\" must be \"json\" or \"dot\", got " +
-                       DumpJson(*it).substr(0, 64));
+        return Err(kInvalidParams, std::string(m) +
+                                       ": param \"format\" must be \"json\" or \"dot\", got " +
+                                       DumpJson(*it).substr(0, 64));
       }
       return std::nullopt;
     }
@@ -192,14 +194,14 @@ std::optional<RpcError> ValidateParams(const json& params, const ParseLimits& li
       std::optional<std::string> name;
       if (auto e = GetString(m, params, "name", kMaxSignalNameBytes, false, &name)) return e;
       if (!name) {
-        return Err(kInvalidParams, std::string(m) +
-                                       ": missing param \"name\" (the signal, e.g. \"done\")");
+        return Err(kInvalidParams,
+                   std::string(m) + ": missing param \"name\" (the signal, e.g. \"done\")");
       }
       json args = json::object();
       if (auto it = params.find("args"); it != params.end()) {
         if (!it->is_object()) {
-          return Err(kInvalidParams, std::string(m) + ": param \"args\" must be an object, got " +
-                                         TypeName(*it));
+          return Err(kInvalidParams,
+                     std::string(m) + ": param \"args\" must be an object, got " + TypeName(*it));
         }
         args = *it;
       }
@@ -239,15 +241,15 @@ Item ParseItem(const json& value, const ParseLimits& limits) {
   } else if (id->is_null() || id->is_string() || id->is_number_integer()) {
     item.id = *id;
   } else {
-    item.error = Err(kInvalidRequest,
-                     "\"id\" must be a string, an integer or null, got " + TypeName(*id));
+    item.error =
+        Err(kInvalidRequest, "\"id\" must be a string, an integer or null, got " + TypeName(*id));
     return item;
   }
   for (const auto& [key, v] : value.items()) {
     if (key != "jsonrpc" && key != "id" && key != "method" && key != "params") {
       item.notification = false;  // answer, so the client learns of its mistake
-      item.error = Err(kInvalidRequest, "unknown member \"" + key +
-                                            "\"; a request has jsonrpc, id, method, params");
+      item.error = Err(kInvalidRequest,
+                       "unknown member \"" + key + "\"; a request has jsonrpc, id, method, params");
       return item;
     }
   }
@@ -260,9 +262,9 @@ Item ParseItem(const json& value, const ParseLimits& limits) {
   auto method = value.find("method");
   if (method == value.end() || !method->is_string()) {
     item.notification = false;
-    item.error = Err(kInvalidRequest, "\"method\" must be a string, got " +
-                                          (method == value.end() ? std::string("nothing")
-                                                                 : TypeName(*method)));
+    item.error = Err(kInvalidRequest,
+                     "\"method\" must be a string, got " +
+                         (method == value.end() ? std::string("nothing") : TypeName(*method)));
     return item;
   }
   const std::string& name = method->get_ref<const std::string&>();
@@ -375,9 +377,9 @@ std::string EncodeNotification(std::string_view method, std::string_view params_
 }
 
 json ControlReplyJson(const ControlReply& reply) {
-  json j = {{"seq", reply.seq},
-            {"outcome",
-             reply.outcome == ControlReply::Outcome::kAccepted ? "accepted" : "ignored"}};
+  json j = {
+      {"seq", reply.seq},
+      {"outcome", reply.outcome == ControlReply::Outcome::kAccepted ? "accepted" : "ignored"}};
   if (!reply.reason.empty()) j["reason"] = reply.reason;
   return j;
 }

@@ -8,12 +8,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "daemon/rpc/backend.h"
 #include "daemon/rpc/protocol.h"
@@ -51,8 +50,8 @@ struct Request {
 
 // One element of a message (the message itself, or one member of a batch).
 struct Item {
-  nlohmann::json id;           // the request's id, or null when absent or unreadable
-  bool notification = false;   // a valid envelope without "id": never answered
+  nlohmann::json id;               // the request's id, or null when absent or unreadable
+  bool notification = false;       // a valid envelope without "id": never answered
   std::optional<Request> request;  // set when valid; otherwise `error` is to be answered
   RpcError error;
 };

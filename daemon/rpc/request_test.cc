@@ -71,7 +71,8 @@ TEST(RequestTest, ParamsAreTypedAndDefaulted) {
       R"({"jsonrpc":"2.0","id":1,"method":"cell.pause","params":{"reason":"lunch","request_id":"p"}})");
   ASSERT_TRUE(pause.request);
   EXPECT_EQ(pause.request->control_params, (json{{"reason", "lunch"}}));
-  Item big = One(R"({"jsonrpc":"2.0","id":1,"method":"state.at","params":{"seq":18446744073709551615}})");
+  Item big =
+      One(R"({"jsonrpc":"2.0","id":1,"method":"state.at","params":{"seq":18446744073709551615}})");
   ASSERT_TRUE(big.request);
   EXPECT_EQ(big.request->seq, UINT64_MAX);
 }
@@ -89,11 +90,11 @@ TEST(RequestTest, MalformedInputGetsTheRightCode) {
   EXPECT_EQ(ErrorOf("{\"jsonrpc\":\"2.0\",\"id\":1,\"method\":\"\xed\xa0\x80\"}"), kParseError);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"\ud800"})"), kParseError);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1e999,"method":"state.get"})"), kParseError);
-  EXPECT_EQ(ErrorOf("[[[[[[[[[[1]]]]]]]]]]"), kParseError);          // depth 10 > 8
-  EXPECT_EQ(ErrorOf(std::string(5000, ' ')), kLimitExceeded);       // longer than 4096
+  EXPECT_EQ(ErrorOf("[[[[[[[[[[1]]]]]]]]]]"), kParseError);    // depth 10 > 8
+  EXPECT_EQ(ErrorOf(std::string(5000, ' ')), kLimitExceeded);  // longer than 4096
   EXPECT_EQ(ErrorOf("42"), kInvalidRequest);
   EXPECT_EQ(ErrorOf("[]"), kInvalidRequest);
-  EXPECT_EQ(ErrorOf("[1,2,3,4,5]"), kInvalidRequest);               // batch > 4
+  EXPECT_EQ(ErrorOf("[1,2,3,4,5]"), kInvalidRequest);  // batch > 4
   EXPECT_EQ(ErrorOf(R"({"id":1,"method":"state.get"})"), kInvalidRequest);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"1.0","id":1,"method":"state.get"})"), kInvalidRequest);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":{},"method":"state.get"})"), kInvalidRequest);
@@ -109,31 +110,33 @@ TEST(RequestTest, MalformedInputGetsTheRightCode) {
             kInvalidParams);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"state.at","params":{"seq":1.5}})"),
             kInvalidParams);
-  EXPECT_EQ(ErrorOf(
-                R"({"jsonrpc":"2.0","id":1,"method":"state.at","params":{"seq":123456789012345678901234567890}})"),
-            kInvalidParams);
+  EXPECT_EQ(
+      ErrorOf(
+          R"({"jsonrpc":"2.0","id":1,"method":"state.at","params":{"seq":123456789012345678901234567890}})"),
+      kInvalidParams);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"state.at","params":[3]})"),
             kInvalidParams);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"state.get","params":{"x":1}})"),
             kInvalidParams);
-  EXPECT_EQ(ErrorOf(
-                R"({"jsonrpc":"2.0","id":1,"method":"events.range","params":{"from":9,"to":3}})"),
-            kInvalidParams);
+  EXPECT_EQ(
+      ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"events.range","params":{"from":9,"to":3}})"),
+      kInvalidParams);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"events.range","params":{"limit":0}})"),
             kInvalidParams);
-  EXPECT_EQ(
-      ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"events.range","params":{"limit":101}})"),
-      kInvalidParams);
+  EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"events.range","params":{"limit":101}})"),
+            kInvalidParams);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"model.get","params":{"format":"svg"}})"),
             kInvalidParams);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{}})"),
             kInvalidParams);
-  EXPECT_EQ(ErrorOf(
-                R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":"x","args":[1]}})"),
-            kInvalidParams);
-  EXPECT_EQ(ErrorOf(
-                R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":"x","request_id":7}})"),
-            kInvalidParams);
+  EXPECT_EQ(
+      ErrorOf(
+          R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":"x","args":[1]}})"),
+      kInvalidParams);
+  EXPECT_EQ(
+      ErrorOf(
+          R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":"x","request_id":7}})"),
+      kInvalidParams);
   EXPECT_EQ(ErrorOf(R"({"jsonrpc":"2.0","id":1,"method":"cell.pause","params":{"request_id":""}})"),
             kInvalidParams);
 }

@@ -35,8 +35,8 @@
 namespace hrc::rpc {
 namespace {
 
-using nlohmann::json;
 using asio::local::stream_protocol;
+using nlohmann::json;
 
 constexpr size_t kReadChunk = 64 * 1024;
 
@@ -78,7 +78,8 @@ class DedupCache {
       answer(CachedAnswer{true, "",
                           RpcError{kInvalidParams, "request_id \"" + key +
                                                        "\" was already used for a different "
-                                                       "request (" + e.fingerprint.substr(0, 200) +
+                                                       "request (" +
+                                                       e.fingerprint.substr(0, 200) +
                                                        "); use a fresh request_id"}});
       return false;
     }
@@ -136,8 +137,8 @@ class DedupCache {
   }
   const size_t capacity_;
   std::mutex mu_;
-  std::list<std::string> lru_;                     // GUARDED_BY(mu_), most recent first
-  std::unordered_map<std::string, Entry> map_;     // GUARDED_BY(mu_)
+  std::list<std::string> lru_;                  // GUARDED_BY(mu_), most recent first
+  std::unordered_map<std::string, Entry> map_;  // GUARDED_BY(mu_)
 };
 
 }  // namespace
@@ -200,10 +201,10 @@ class SubscriberSink : public EventSink {
   const std::weak_ptr<Connection> conn_;
   const size_t bound_;
   std::atomic<SubscriptionId> id_{0};
-  std::mutex mu_;                // serialises OnEvent with TryFinishHistory and Close
-  bool closed_ = false;          // GUARDED_BY(mu_)
-  bool history_done_ = false;    // GUARDED_BY(mu_)
-  std::deque<Event> pending_;    // GUARDED_BY(mu_) live events held during the history phase
+  std::mutex mu_;              // serialises OnEvent with TryFinishHistory and Close
+  bool closed_ = false;        // GUARDED_BY(mu_)
+  bool history_done_ = false;  // GUARDED_BY(mu_)
+  std::deque<Event> pending_;  // GUARDED_BY(mu_) live events held during the history phase
 };
 
 // ---- one client connection ----------------------------------------------------------------
@@ -301,8 +302,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
       fn();
     } catch (const std::exception& e) {
       shared_->errors_total++;
-      Enqueue(EncodeError(json(nullptr), RpcError{kInternalError,
-                                                  std::string("internal error: ") + e.what()}),
+      Enqueue(EncodeError(json(nullptr),
+                          RpcError{kInternalError, std::string("internal error: ") + e.what()}),
               false);
     }
   }
@@ -406,8 +407,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     while (!closed_flag() && !paused()) {
       const char* begin = inbuf_.data() + consumed_;
       size_t avail = inbuf_.size() - consumed_;
-      const char* nl =
-          avail ? static_cast<const char*>(std::memchr(begin, '\n', avail)) : nullptr;
+      const char* nl = avail ? static_cast<const char*>(std::memchr(begin, '\n', avail)) : nullptr;
       if (discarding_) {
         if (nl == nullptr) {
           consumed_ = inbuf_.size();
@@ -422,10 +422,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
           if (avail > max_line) {
             // Too long and still no newline: answer now, skip the rest of this line.
             discarding_ = true;
-            SendError(json(nullptr), RpcError{kLimitExceeded,
-                                              "request line longer than the limit of " +
-                                                  std::to_string(max_line) +
-                                                  " bytes (socket.max_line_bytes); skipped"});
+            SendError(json(nullptr),
+                      RpcError{kLimitExceeded, "request line longer than the limit of " +
+                                                   std::to_string(max_line) +
+                                                   " bytes (socket.max_line_bytes); skipped"});
             consumed_ = inbuf_.size();
           } else {
             // The peer closed its side after a last line without '\n': take it.
@@ -547,10 +547,14 @@ class Connection : public std::enable_shared_from_this<Connection> {
                          {"max_range_limit", o.max_range_limit}}}};
         return answer(CachedAnswer{false, DumpJson(j), {}});
       }
-      case Method::kStateGet: return answer(FromText(b.StateGet()));
-      case Method::kStateAt: return answer(FromText(b.StateAt(r.seq)));
-      case Method::kModelGet: return answer(FromText(b.ModelGet(r.format)));
-      case Method::kPluginsList: return answer(FromText(b.PluginsList()));
+      case Method::kStateGet:
+        return answer(FromText(b.StateGet()));
+      case Method::kStateAt:
+        return answer(FromText(b.StateAt(r.seq)));
+      case Method::kModelGet:
+        return answer(FromText(b.ModelGet(r.format)));
+      case Method::kPluginsList:
+        return answer(FromText(b.PluginsList()));
       case Method::kEventsRange: {
         Result<std::vector<Event>> ev = b.EventsRange(r.from, r.to, r.limit);
         if (!ev.ok()) return answer(FromStatus(ev.status()));
@@ -568,14 +572,15 @@ class Connection : public std::enable_shared_from_this<Connection> {
         out += '}';
         return answer(CachedAnswer{false, std::move(out), {}});
       }
-      case Method::kEventsSubscribe: return Subscribe(r, answer);
+      case Method::kEventsSubscribe:
+        return Subscribe(r, answer);
       case Method::kEventsUnsubscribe: {
         auto it = subs_.find(r.subscription);
         if (it == subs_.end()) {
-          return answer(CachedAnswer{
-              true, "",
-              RpcError{kNotFound, "no subscription " + std::to_string(r.subscription) +
-                                      " on this connection"}});
+          return answer(
+              CachedAnswer{true, "",
+                           RpcError{kNotFound, "no subscription " + std::to_string(r.subscription) +
+                                                   " on this connection"}});
         }
         std::shared_ptr<SubscriberSink> sink = it->second;
         sink->Close();
@@ -589,7 +594,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
       case Method::kCellPause:
       case Method::kCellResume:
       case Method::kCellAbort:
-      case Method::kRunNew: return Control(r, answer);
+      case Method::kRunNew:
+        return Control(r, answer);
     }
     answer(CachedAnswer{true, "", RpcError{kInternalError, "unhandled method"}});
   }
@@ -651,8 +657,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void Subscribe(const Request& r, const Answer& answer) {
-    auto sink = std::make_shared<SubscriberSink>(weak_from_this(),
-                                                 shared_->options.subscriber_queue);
+    auto sink =
+        std::make_shared<SubscriberSink>(weak_from_this(), shared_->options.subscriber_queue);
     Result<Subscription> sub = shared_->backend->Subscribe(sink);
     if (!sub.ok()) return answer(FromStatus(sub.status()));
     sink->set_id(sub->id);
@@ -673,8 +679,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // the subscriber's pace and never trips the drop bound; then hands over to live events.
   void PumpHistory() {
     const size_t bound = shared_->options.subscriber_queue;
-    const uint64_t page = std::max<uint64_t>(
-        1, std::min<uint64_t>(shared_->options.max_range_limit, bound / 2));
+    const uint64_t page =
+        std::max<uint64_t>(1, std::min<uint64_t>(shared_->options.max_range_limit, bound / 2));
     while (!history_.empty()) {
       {
         std::lock_guard lock(out_mu_);
@@ -733,10 +739,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::vector<asio::const_buffer> bufs;
     bufs.reserve(wbatch_.size());
     for (const Out& o : wbatch_) bufs.push_back(asio::buffer(o.data));
-    asio::async_write(socket_, bufs,
-                      [self = shared_from_this()](const asio::error_code& ec, size_t) {
-                        self->WriteDone(ec);
-                      });
+    asio::async_write(
+        socket_, bufs,
+        [self = shared_from_this()](const asio::error_code& ec, size_t) { self->WriteDone(ec); });
   }
 
   void WriteDone(const asio::error_code& ec) {
@@ -768,8 +773,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     {
       std::lock_guard lock(out_mu_);
       bool flushed = !writing_ && out_.empty();
-      close = flushed && (dropping_ || (read_eof_ && inflight_ == 0 && subs_.empty() &&
-                                        pending_control_.empty()));
+      close =
+          flushed &&
+          (dropping_ || (read_eof_ && inflight_ == 0 && subs_.empty() && pending_control_.empty()));
     }
     if (close) DoClose();
     return close;
@@ -850,8 +856,8 @@ bool SubscriberSink::OnEvent(const Event& event) {
     if (pending_.size() >= bound_) {
       closed_ = true;
       pending_.clear();
-      conn->Drop(id(), std::to_string(bound_) +
-                           " live events arrived while the history was still unread");
+      conn->Drop(
+          id(), std::to_string(bound_) + " live events arrived while the history was still unread");
       return false;
     }
     pending_.push_back(event);
@@ -909,8 +915,8 @@ class Server::Impl {
       int err = errno;
       ::close(fd);
       if (rc == 0) {
-        return Status(Code::kAlreadyExists, "another process (another hrcd?) answers on " +
-                                                path + "; stop it or set another socket.path");
+        return Status(Code::kAlreadyExists, "another process (another hrcd?) answers on " + path +
+                                                "; stop it or set another socket.path");
       }
       if (err != ECONNREFUSED) {
         return Unavailable("cannot probe the existing socket " + path + ": " + Errno(err));
@@ -947,17 +953,17 @@ class Server::Impl {
 
   void Accept() {
     Strand strand = asio::make_strand(io_);
-    acceptor_.async_accept(strand, [this, strand](const asio::error_code& ec,
-                                                  stream_protocol::socket sock) {
-      if (!acceptor_.is_open() || ec == asio::error::operation_aborted) return;
-      if (stopping_) {
-        asio::error_code ignored;
-        sock.close(ignored);
-        return;
-      }
-      if (!ec) OnAccept(strand, std::move(sock));
-      Accept();
-    });
+    acceptor_.async_accept(
+        strand, [this, strand](const asio::error_code& ec, stream_protocol::socket sock) {
+          if (!acceptor_.is_open() || ec == asio::error::operation_aborted) return;
+          if (stopping_) {
+            asio::error_code ignored;
+            sock.close(ignored);
+            return;
+          }
+          if (!ec) OnAccept(strand, std::move(sock));
+          Accept();
+        });
   }
 
   void OnAccept(Strand strand, stream_protocol::socket sock) {
@@ -966,9 +972,9 @@ class Server::Impl {
       s.refused_total++;
       std::string line =
           EncodeError(json(nullptr),
-                      RpcError{kLimitExceeded, "too many clients: " +
-                                                   std::to_string(s.options.max_clients) +
-                                                   " connected (socket.max_clients)"}) +
+                      RpcError{kLimitExceeded,
+                               "too many clients: " + std::to_string(s.options.max_clients) +
+                                   " connected (socket.max_clients)"}) +
           "\n";
       asio::error_code ignored;
       asio::write(sock, asio::buffer(line), ignored);  // fits an empty socket buffer
@@ -1040,8 +1046,7 @@ class Server::Impl {
     acceptor_.close(ignored);
     struct stat st {};
     const std::string& path = shared_->options.path;
-    if (inode_ != 0 && lstat(path.c_str(), &st) == 0 && st.st_ino == inode_ &&
-        st.st_dev == dev_) {
+    if (inode_ != 0 && lstat(path.c_str(), &st) == 0 && st.st_ino == inode_ && st.st_dev == dev_) {
       ::unlink(path.c_str());
     }
   }

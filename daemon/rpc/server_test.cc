@@ -30,9 +30,7 @@ using nlohmann::json;
 // test calls ReleaseControls() from its own thread.
 class FakeBackend : public Backend {
  public:
-  FakeBackend() {
-    state_ = MakeJsonText(json{{"seq", 0}, {"state", {{"node", "start"}}}});
-  }
+  FakeBackend() { state_ = MakeJsonText(json{{"seq", 0}, {"state", {{"node", "start"}}}}); }
 
   Result<json> Status() override {
     std::lock_guard lock(mu_);
@@ -136,8 +134,9 @@ class FakeBackend : public Backend {
  private:
   std::vector<SubscriptionId> PublishLocked(size_t payload_bytes) {
     uint64_t seq = events_.size() + 1;
-    Event e{seq, MakeJsonText(json{{"seq", seq}, {"class", "input"},
-                                   {"payload", std::string(payload_bytes, 'x')}})};
+    Event e{seq,
+            MakeJsonText(json{
+                {"seq", seq}, {"class", "input"}, {"payload", std::string(payload_bytes, 'x')}})};
     events_.push_back(e);
     std::vector<SubscriptionId> refused;
     for (auto& [id, sink] : sinks_) {
@@ -298,11 +297,11 @@ TEST_F(ServerTest, BatchAnswersInOrderAndSkipsNotifications) {
   StartServer();
   auto c = Connect();
   ASSERT_TRUE(c);
-  json reply = Parse(c->CallRaw(
-      R"([{"jsonrpc":"2.0","id":1,"method":"state.get"},)"
-      R"({"jsonrpc":"2.0","method":"daemon.status"},)"
-      R"({"jsonrpc":"2.0","id":2,"method":"human.signal","params":{"name":"done"}},)"
-      R"({"jsonrpc":"2.0","id":3,"method":"nope"}])"));
+  json reply = Parse(
+      c->CallRaw(R"([{"jsonrpc":"2.0","id":1,"method":"state.get"},)"
+                 R"({"jsonrpc":"2.0","method":"daemon.status"},)"
+                 R"({"jsonrpc":"2.0","id":2,"method":"human.signal","params":{"name":"done"}},)"
+                 R"({"jsonrpc":"2.0","id":3,"method":"nope"}])"));
   ASSERT_TRUE(reply.is_array()) << reply.dump();
   ASSERT_EQ(reply.size(), 3u);
   EXPECT_EQ(reply[0]["id"], 1);
@@ -318,9 +317,8 @@ TEST_F(ServerTest, MalformedCorpusAnsweredWhileAnotherClientIsServed) {
   auto good = Connect();
   ASSERT_TRUE(bad && good);
   const std::string deep = std::string(200, '[') + std::string(200, ']');
-  const std::string huge_line =
-      R"({"jsonrpc":"2.0","id":1,"method":"state.get","params":{"x":")" +
-      std::string(70 * 1024, 'a') + "\"}}";
+  const std::string huge_line = R"({"jsonrpc":"2.0","id":1,"method":"state.get","params":{"x":")" +
+                                std::string(70 * 1024, 'a') + "\"}}";
   struct Case {
     std::string line;
     int code;
@@ -337,14 +335,13 @@ TEST_F(ServerTest, MalformedCorpusAnsweredWhileAnotherClientIsServed) {
       {huge_line, kLimitExceeded, "65536"},
       {R"({"jsonrpc":"2.0","id":1,"method":"state.at","params":{"seq":"one"}})", kInvalidParams,
        "must be a non-negative integer"},
-      {R"({"jsonrpc":"2.0","id":1,"method":"events.range","params":{"from":true}})",
-       kInvalidParams, "\"from\""},
+      {R"({"jsonrpc":"2.0","id":1,"method":"events.range","params":{"from":true}})", kInvalidParams,
+       "\"from\""},
       {R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":3}})", kInvalidParams,
        "\"name\" must be a string"},
       {R"({"jsonrpc":"2.0","id":1,"method":"launch.missiles"})", kMethodNotFound,
        "unknown method \"launch.missiles\""},
-      {R"({"jsonrpc":"2.0","id":1,"method":"allocation.decisions"})", kMethodNotFound,
-       "reserved"},
+      {R"({"jsonrpc":"2.0","id":1,"method":"allocation.decisions"})", kMethodNotFound, "reserved"},
       {R"({"id":1,"method":"state.get"})", kInvalidRequest, "jsonrpc"},
       {"[1,1,1,1,1,1,1,1,1]", kInvalidRequest, "batch of 9 requests exceeds the limit of 8"},
   };
@@ -624,7 +621,10 @@ TEST_F(ServerTest, SocketFileModeAndStaleOrLiveSocket) {
   server_.reset();
   EXPECT_NE(::access(options_.path.c_str(), F_OK), 0);  // unlinked at stop
   // A regular file in the way is refused, not removed.
-  { std::FILE* f = std::fopen(options_.path.c_str(), "w"); std::fclose(f); }
+  {
+    std::FILE* f = std::fopen(options_.path.c_str(), "w");
+    std::fclose(f);
+  }
   auto third = Server::Start(options_, &other);
   ASSERT_FALSE(third.ok());
   EXPECT_NE(third.status().message().find("not a socket"), std::string::npos);

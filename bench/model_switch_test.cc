@@ -15,8 +15,8 @@ namespace {
 
 TEST(ModelBenchBaseline, SwitchAndEngineAgreeOnEveryInput) {
   const char* src = std::getenv("HRC_SOURCE_DIR");
-  auto lm = model::LoadModelFile(std::string(src ? src : ".") +
-                                 "/config/models/table_assembly.yaml");
+  auto lm =
+      model::LoadModelFile(std::string(src ? src : ".") + "/config/models/table_assembly.yaml");
   ASSERT_TRUE(lm.ok()) << lm.status().ToString();
   const model::Model& m = **lm;
   auto sessions = MakeTableSessions(m, 42, 20000);

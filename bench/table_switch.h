@@ -16,19 +16,50 @@ namespace hrc::bench {
 class TableSwitch {
  public:
   enum Ctl : int32_t {
-    kRecognizePutting, kEstimatingTabletop, kGrasping, kHolding, kEstimatingLegs, kPassingLeg,
-    kWaitingPickup, kLocatingLeg, kUserAttaching, kVerifying, kReleasing, kFinishing, kDone,
+    kRecognizePutting,
+    kEstimatingTabletop,
+    kGrasping,
+    kHolding,
+    kEstimatingLegs,
+    kPassingLeg,
+    kWaitingPickup,
+    kLocatingLeg,
+    kUserAttaching,
+    kVerifying,
+    kReleasing,
+    kFinishing,
+    kDone,
     kNone
   };
   enum Inv : int32_t {
-    kTrackPutting, kEstimateTabletop, kHold, kCountLegs, kEstimateLegs, kPassLeg, kWatchPickup,
-    kLocate, kTrackAttach, kVerify, kRelease, kFinalRelease
+    kTrackPutting,
+    kEstimateTabletop,
+    kHold,
+    kCountLegs,
+    kEstimateLegs,
+    kPassLeg,
+    kWatchPickup,
+    kLocate,
+    kTrackAttach,
+    kVerify,
+    kRelease,
+    kFinalRelease
   };
   static const char* Name(int32_t c) {
-    static const char* kNames[] = {"recognize_putting", "estimating_tabletop", "grasping",
-                                   "holding", "estimating_legs", "passing_leg",
-                                   "waiting_pickup", "locating_leg", "user_attaching",
-                                   "verifying", "releasing", "finishing", "done", "(none)"};
+    static const char* kNames[] = {"recognize_putting",
+                                   "estimating_tabletop",
+                                   "grasping",
+                                   "holding",
+                                   "estimating_legs",
+                                   "passing_leg",
+                                   "waiting_pickup",
+                                   "locating_leg",
+                                   "user_attaching",
+                                   "verifying",
+                                   "releasing",
+                                   "finishing",
+                                   "done",
+                                   "(none)"};
     return kNames[c];
   }
 
@@ -82,7 +113,9 @@ class TableSwitch {
     switch (inv) {
       case kTrackPutting:
         Consume();
-        return Move(kEstimatingTabletop, "I recognise the end of your action. I will estimate the pose of the tabletop.");
+        return Move(
+            kEstimatingTabletop,
+            "I recognise the end of your action. I will estimate the pose of the tabletop.");
       case kEstimateTabletop: {
         bool grasp;
         int32_t side;
@@ -99,7 +132,9 @@ class TableSwitch {
           ctl = kGrasping;
           return;
         }
-        return Move(kRecognizePutting, "I cannot find a grasp point on the tabletop. Please put it at another position.");
+        return Move(
+            kRecognizePutting,
+            "I cannot find a grasp point on the tabletop. Please put it at another position.");
       }
       case kHold:
         Consume();
@@ -113,7 +148,9 @@ class TableSwitch {
         if (!Bool(f, "far_leg", &far)) return Ignore();
         Consume();
         if (leg_in_hand) return Move(kLocatingLeg, nullptr);
-        if (far) return Move(kEstimatingLegs, "I found a leg far from you. I will look for it on the work table.");
+        if (far)
+          return Move(kEstimatingLegs,
+                      "I found a leg far from you. I will look for it on the work table.");
         return Move(kWaitingPickup, nullptr);
       }
       case kEstimateLegs: {
@@ -164,13 +201,15 @@ class TableSwitch {
       }
       case kTrackAttach:
         Consume();
-        return Move(kVerifying, "I recognise the end of your attaching action. I will verify the attachment.");
+        return Move(kVerifying,
+                    "I recognise the end of your attaching action. I will verify the attachment.");
       case kVerify: {
         bool ok;
         if (!Bool(f, "attached", &ok)) return Ignore();
         Consume();
         if (!ok) {
-          return Move(kUserAttaching, "I cannot see the leg at " + std::string(kPositions[current]) +
+          return Move(kUserAttaching, "I cannot see the leg at " +
+                                          std::string(kPositions[current]) +
                                           ". Please attach it again.");
         }
         uint32_t after = attached | (1u << current);
@@ -269,10 +308,17 @@ class TableSwitch {
   }
   void Exit() {
     switch (ctl) {
-      case kRecognizePutting: user_holds = user_rotating = false; break;
-      case kEstimatingLegs: robot_estimating_legs = false; break;
-      case kUserAttaching: user_attaching = false; break;
-      default: break;
+      case kRecognizePutting:
+        user_holds = user_rotating = false;
+        break;
+      case kEstimatingLegs:
+        robot_estimating_legs = false;
+        break;
+      case kUserAttaching:
+        user_attaching = false;
+        break;
+      default:
+        break;
     }
   }
   void Enter(Ctl c) {
@@ -283,22 +329,27 @@ class TableSwitch {
         return Invoke(kTrackPutting, "perception.track_hands", "{\"activity\":\"rotating\"}", 300);
       case kEstimatingTabletop:
         return Invoke(kEstimateTabletop, "perception.estimate_tabletop", "{}", 20);
-      case kHolding: return Invoke(kCountLegs, "perception.count_legs", "{}", 20);
+      case kHolding:
+        return Invoke(kCountLegs, "perception.count_legs", "{}", 20);
       case kEstimatingLegs:
         robot_estimating_legs = true;
         return Invoke(kEstimateLegs, "perception.estimate_leg_poses", "{}", 20);
       case kWaitingPickup:
         return Invoke(kWatchPickup, "perception.watch_leg_pickup", "{}", 600);
-      case kLocatingLeg: return Invoke(kLocate, "perception.locate_leg", "{}", 120);
+      case kLocatingLeg:
+        return Invoke(kLocate, "perception.locate_leg", "{}", 120);
       case kUserAttaching:
         user_attaching = true;
         return Invoke(kTrackAttach, "perception.track_hands", "{\"activity\":\"attaching\"}", 300);
       case kVerifying:
         return Invoke(kVerify, "perception.verify_leg",
                       std::string("{\"position\":\"") + kPositions[current] + "\"}", 20);
-      case kReleasing: return Invoke(kRelease, "motion.release_tabletop", "{}", 30);
-      case kFinishing: return Invoke(kFinalRelease, "motion.release_tabletop", "{}", 30);
-      default: return;
+      case kReleasing:
+        return Invoke(kRelease, "motion.release_tabletop", "{}", 30);
+      case kFinishing:
+        return Invoke(kFinalRelease, "motion.release_tabletop", "{}", 30);
+      default:
+        return;
     }
   }
   // Exit, one message (optional), enter.
@@ -316,29 +367,38 @@ class TableSwitch {
   void Branch(Inv inv, bool timeout) {
     switch (inv) {
       case kTrackPutting:
-        return Move(kRecognizePutting, timeout ? "Please put the tabletop on the work table."
-                                               : "I lost track of your hands. Please put the tabletop on the work table.");
+        return Move(kRecognizePutting,
+                    timeout
+                        ? "Please put the tabletop on the work table."
+                        : "I lost track of your hands. Please put the tabletop on the work table.");
       case kEstimateTabletop:
-        return Move(kRecognizePutting, "I could not see the tabletop. Please put it on the work table again.");
+        return Move(kRecognizePutting,
+                    "I could not see the tabletop. Please put it on the work table again.");
       case kHold:
         return Move(kRecognizePutting, "I could not grasp the tabletop. Please put it down again.");
-      case kCountLegs: return Move(kWaitingPickup, nullptr);
+      case kCountLegs:
+        return Move(kWaitingPickup, nullptr);
       case kEstimateLegs:
       case kPassLeg:
-        return Move(kWaitingPickup, inv == kPassLeg ? "I could not pass the leg. Please take it yourself."
-                                                    : "I cannot find the leg. Please take it yourself.");
+        return Move(kWaitingPickup, inv == kPassLeg
+                                        ? "I could not pass the leg. Please take it yourself."
+                                        : "I cannot find the leg. Please take it yourself.");
       case kWatchPickup:
         if (timeout) return Move(kWaitingPickup, "I am holding the tabletop. Please attach a leg.");
         return Move(kWaitingPickup, nullptr);
-      case kLocate: return Move(kLocatingLeg, nullptr);
+      case kLocate:
+        return Move(kLocatingLeg, nullptr);
       case kTrackAttach:
-        return Move(kVerifying, timeout ? "I will verify the attachment."
-                                        : "I lost track of your hands. I will verify the attachment.");
+        return Move(kVerifying, timeout
+                                    ? "I will verify the attachment."
+                                    : "I lost track of your hands. I will verify the attachment.");
       case kVerify:
         return Move(kUserAttaching, "I cannot see the leg at " + std::string(kPositions[current]) +
                                         ". Please attach it again.");
-      case kRelease: return Move(kReleasing, "I could not release the tabletop. I will try again.");
-      case kFinalRelease: return Move(kFinishing, nullptr);
+      case kRelease:
+        return Move(kReleasing, "I could not release the tabletop. I will try again.");
+      case kFinalRelease:
+        return Move(kFinishing, nullptr);
     }
   }
 };

@@ -35,9 +35,12 @@ int RunModel(const ModelArgs& a) {
     nlohmann::json j = model::ModelToJson(m);
     if (a.explore) {
       auto r = model::Explore(m, a.explore);
-      j["explore"] = {{"states", r.states},           {"edges", r.edges},
-                      {"complete", r.complete},       {"finals", r.finals},
-                      {"dead_ends", r.dead_ends},     {"configurations", r.configurations},
+      j["explore"] = {{"states", r.states},
+                      {"edges", r.edges},
+                      {"complete", r.complete},
+                      {"finals", r.finals},
+                      {"dead_ends", r.dead_ends},
+                      {"configurations", r.configurations},
                       {"configurations_with_descriptors", r.configurations_with_descriptors}};
     }
     std::cout << j.dump(2) << "\n";

@@ -59,9 +59,15 @@ TEST(BrokenModels, EachIsRefusedWithPositionAndReason) {
 }
 
 TEST(BrokenModels, JunkIsAnErrorNotACrash) {
-  const char* junk[] = {"", "[", "{{{{", "- - - -", "version: 1\nstates: 7", "\x01\x02\xff",
+  const char* junk[] = {"",
+                        "[",
+                        "{{{{",
+                        "- - - -",
+                        "version: 1\nstates: 7",
+                        "\x01\x02\xff",
                         "version: 1\nmodel: x\nstates:\n  - id: a\n    regions: 5\n",
-                        "a: &x [*x]", "version: 1\nmodel: m\nstates: [{id: a, transitions: "
+                        "a: &x [*x]",
+                        "version: 1\nmodel: m\nstates: [{id: a, transitions: "
                         "[{on: done.state.a, target: a}]}, {id: d, final: true}]"};
   for (const char* j : junk) {
     auto m = LoadModelText(j, "junk.yaml");

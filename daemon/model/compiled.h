@@ -46,9 +46,26 @@ struct FieldDef {
 // Expressions: postfix code over an int32 stack. Operands read descriptors (state
 // values) or fields of the input being folded.
 enum class Opc : uint8_t {
-  kConst, kDesc, kField, kNot, kAnd, kOr, kEq, kNe, kLt, kLe, kGt, kGe,
-  kIn,        // elem set -> bool
-  kAddInt, kSubInt, kAddElem, kSubElem, kUnion, kMinus, kCount,
+  kConst,
+  kDesc,
+  kField,
+  kNot,
+  kAnd,
+  kOr,
+  kEq,
+  kNe,
+  kLt,
+  kLe,
+  kGt,
+  kGe,
+  kIn,  // elem set -> bool
+  kAddInt,
+  kSubInt,
+  kAddElem,
+  kSubElem,
+  kUnion,
+  kMinus,
+  kCount,
 };
 struct Instr {
   Opc op;
@@ -72,7 +89,7 @@ struct Expr {
 
 // Message template: literal pieces and expressions with formatting filters.
 struct TextPart {
-  std::string literal;   // used when expr is empty
+  std::string literal;  // used when expr is empty
   Expr expr;
   std::vector<std::string> filters;  // "count", "word", "Word", "plural:a/b", "list"
 };
@@ -82,8 +99,8 @@ struct TextTemplate {
 
 // Args JSON template: canonical text split at holes (pieces.size() == holes.size() + 1).
 struct ArgsHole {
-  Expr expr;                       // value of one typed expression, or
-  std::vector<int32_t> group;      // a {descriptor name: value} object, names sorted
+  Expr expr;                   // value of one typed expression, or
+  std::vector<int32_t> group;  // a {descriptor name: value} object, names sorted
 };
 struct ArgsTemplate {
   std::vector<std::string> pieces;
@@ -142,8 +159,8 @@ struct StateDef {
   SKind kind = SKind::kAtomic;
   SClass klass = SClass::kNone;
   int32_t parent = -1;
-  int32_t end = 0;      // one past the last descendant
-  int32_t initial = -1; // compound: initial child
+  int32_t end = 0;       // one past the last descendant
+  int32_t initial = -1;  // compound: initial child
   std::vector<int32_t> children;
   std::vector<Op> entry, exit;
   std::vector<int32_t> transitions;  // kOn, document order
@@ -199,10 +216,10 @@ std::string ValueText(const Model& m, const TypeInfo& t, int32_t v);
 void AppendValueJson(const Model& m, const TypeInfo& t, int32_t v, std::string* out);
 nlohmann::json ValueJson(const Model& m, const TypeInfo& t, int32_t v);
 // Fills a template / args with the values given.
-void FillText(const Model& m, const TextTemplate& t, const int32_t* values,
-              const int32_t* fields, std::string* out);
-void FillArgs(const Model& m, const ArgsTemplate& a, const int32_t* values,
-              const int32_t* fields, std::string* out);
+void FillText(const Model& m, const TextTemplate& t, const int32_t* values, const int32_t* fields,
+              std::string* out);
+void FillArgs(const Model& m, const ArgsTemplate& a, const int32_t* values, const int32_t* fields,
+              std::string* out);
 // Converts an input's JSON fields to values of the declared fields; error text on failure.
 bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nlohmann::json& in,
                    int32_t* out, std::string* error);

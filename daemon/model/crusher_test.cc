@@ -51,9 +51,9 @@ class CrusherRun {
     for (const auto& t : tasks_) {
       // The script: human-only tasks to the worker; the motor branch to the robot; the
       // shaft branch alternating (odd index worker, even index robot).
-      script_[t.id] = t.human_only ? "human"
+      script_[t.id] = t.human_only          ? "human"
                       : t.branch == "motor" ? "robot"
-                      : (t.index % 2 ? "human" : "robot");
+                                            : (t.index % 2 ? "human" : "robot");
       status_[t.id] = "pending";
     }
   }

@@ -41,11 +41,20 @@ std::string HtmlEscape(std::string_view s) {
   std::string r;
   for (char c : s) {
     switch (c) {
-      case '&': r += "&amp;"; break;
-      case '<': r += "&lt;"; break;
-      case '>': r += "&gt;"; break;
-      case '"': r += "&quot;"; break;
-      default: r += c;
+      case '&':
+        r += "&amp;";
+        break;
+      case '<':
+        r += "&lt;";
+        break;
+      case '>':
+        r += "&gt;";
+        break;
+      case '"':
+        r += "&quot;";
+        break;
+      default:
+        r += c;
     }
   }
   return r;
@@ -62,32 +71,46 @@ std::string Quote(std::string_view s) {
 
 const char* ClassColour(ActionClass c) {
   switch (c) {
-    case ActionClass::kRecognition: return "darkgreen";
-    case ActionClass::kManipulation: return "red";
-    case ActionClass::kSpeech: return "gray35";
-    case ActionClass::kAllocation: return "darkorange3";
-    case ActionClass::kOther: return "black";
+    case ActionClass::kRecognition:
+      return "darkgreen";
+    case ActionClass::kManipulation:
+      return "red";
+    case ActionClass::kSpeech:
+      return "gray35";
+    case ActionClass::kAllocation:
+      return "darkorange3";
+    case ActionClass::kOther:
+      return "black";
   }
   return "black";
 }
 
 const char* ClassName(ActionClass c) {
   switch (c) {
-    case ActionClass::kRecognition: return "recognition";
-    case ActionClass::kManipulation: return "manipulation";
-    case ActionClass::kSpeech: return "speech";
-    case ActionClass::kAllocation: return "allocation";
-    case ActionClass::kOther: return "other";
+    case ActionClass::kRecognition:
+      return "recognition";
+    case ActionClass::kManipulation:
+      return "manipulation";
+    case ActionClass::kSpeech:
+      return "speech";
+    case ActionClass::kAllocation:
+      return "allocation";
+    case ActionClass::kOther:
+      return "other";
   }
   return "other";
 }
 
 const char* KindName(SKind k) {
   switch (k) {
-    case SKind::kAtomic: return "atomic";
-    case SKind::kCompound: return "compound";
-    case SKind::kParallel: return "parallel";
-    case SKind::kFinal: return "final";
+    case SKind::kAtomic:
+      return "atomic";
+    case SKind::kCompound:
+      return "compound";
+    case SKind::kParallel:
+      return "parallel";
+    case SKind::kFinal:
+      return "final";
   }
   return "?";
 }
@@ -113,7 +136,9 @@ std::string NodeId(const Model& m, int32_t s) { return Quote(m.states[s].id); }
 
 }  // namespace
 
-std::string ToString(RequestId id) { return std::to_string(id.seq) + "." + std::to_string(id.index); }
+std::string ToString(RequestId id) {
+  return std::to_string(id.seq) + "." + std::to_string(id.index);
+}
 
 std::optional<RequestId> ParseRequestId(std::string_view t) {
   size_t dot = t.find('.');
@@ -138,21 +163,30 @@ std::optional<RequestId> ParseRequestId(std::string_view t) {
 
 std::string_view InputKindName(InputKind k) {
   switch (k) {
-    case InputKind::kStart: return "start";
-    case InputKind::kActionResult: return "action_result";
-    case InputKind::kHumanSignal: return "human_signal";
-    case InputKind::kTimer: return "timer";
-    case InputKind::kOperator: return "operator";
-    case InputKind::kObservation: return "observation";
+    case InputKind::kStart:
+      return "start";
+    case InputKind::kActionResult:
+      return "action_result";
+    case InputKind::kHumanSignal:
+      return "human_signal";
+    case InputKind::kTimer:
+      return "timer";
+    case InputKind::kOperator:
+      return "operator";
+    case InputKind::kObservation:
+      return "observation";
   }
   return "?";
 }
 
 std::string_view OutcomeName(Outcome o) {
   switch (o) {
-    case Outcome::kOk: return "ok";
-    case Outcome::kFailure: return "failure";
-    case Outcome::kTimeout: return "timeout";
+    case Outcome::kOk:
+      return "ok";
+    case Outcome::kFailure:
+      return "failure";
+    case Outcome::kTimeout:
+      return "timeout";
   }
   return "?";
 }
@@ -340,9 +374,12 @@ nlohmann::json ModelToJson(const Model& m) {
   json j;
   j["name"] = m.name;
   j["source_hash"] = m.source_hash_hex;
-  j["summary"] = {{"control_states", sum.control_states}, {"all_states", sum.all_states},
-                  {"edges", sum.edges},     {"transitions", sum.transitions},
-                  {"descriptors", sum.descriptors}, {"inputs", sum.inputs},
+  j["summary"] = {{"control_states", sum.control_states},
+                  {"all_states", sum.all_states},
+                  {"edges", sum.edges},
+                  {"transitions", sum.transitions},
+                  {"descriptors", sum.descriptors},
+                  {"inputs", sum.inputs},
                   {"actions", sum.actions}};
   json doms = json::object();
   for (const auto& d : m.domains) doms[d.name] = d.values;
@@ -350,8 +387,8 @@ nlohmann::json ModelToJson(const Model& m) {
   json descs = json::array();
   for (const auto& d : m.descriptors) {
     descs.push_back({{"name", d.name},
-                     {"type", d.type.t == VType::kBool  ? "bool"
-                              : d.type.t == VType::kInt ? "int"
+                     {"type", d.type.t == VType::kBool   ? "bool"
+                              : d.type.t == VType::kInt  ? "int"
                               : d.type.t == VType::kEnum ? "enum"
                                                          : "set"},
                      {"domain", d.type.domain >= 0 ? json(m.domains[d.type.domain].name) : json()},
@@ -482,8 +519,7 @@ std::string ToDot(const Model& m, const State* current) {
       std::string label = d.local + (d.kind == SKind::kParallel ? " (parallel)" : "") +
                           (d.region ? " (region)" : "");
       o += ind + "  label=<" + HtmlEscape(label) + OpsHtml(m, d.entry) + ">;\n";
-      o += ind + "  style=" + std::string(d.kind == SKind::kParallel ? "dashed" : "rounded") +
-           ";";
+      o += ind + "  style=" + std::string(d.kind == SKind::kParallel ? "dashed" : "rounded") + ";";
       if (active(s)) o += " bgcolor=\"lightyellow\";";
       o += "\n";
       o += ind + "  " + NodeId(m, s) + " [shape=point, width=0.08];\n";

@@ -16,7 +16,7 @@ struct Ast {
   AK kind = AK::kInt;
   int pos = 0;
   int32_t ival = 0;
-  std::string name;             // kName, kField, kBin operator
+  std::string name;                // kName, kField, kBin operator
   std::vector<std::string> items;  // kSetLit
   std::vector<std::unique_ptr<Ast>> kids;
 };
@@ -362,11 +362,12 @@ struct Compiler {
         if (sc.fields) {
           for (const auto& f : *sc.fields) declared += (declared.empty() ? "" : ", ") + f.name;
         }
-        return Fail("result." + a.name + " is not a declared field of " +
-                        (sc.fields_owner.empty() ? std::string("this input") : sc.fields_owner) +
-                        (declared.empty() ? " (it declares none)" : " (declared: " + declared + ")") +
-                        "; declare it under the action's result: or the input's fields:",
-                    a.pos);
+        return Fail(
+            "result." + a.name + " is not a declared field of " +
+                (sc.fields_owner.empty() ? std::string("this input") : sc.fields_owner) +
+                (declared.empty() ? " (it declares none)" : " (declared: " + declared + ")") +
+                "; declare it under the action's result: or the input's fields:",
+            a.pos);
       }
       case AK::kCount: {
         TypeInfo k;
@@ -379,9 +380,10 @@ struct Compiler {
       case AK::kSetLit: {
         if (!hint || (hint->t != VType::kSet && hint->t != VType::kEnum)) {
           needs_hint = true;
-          return Fail("a set literal needs a set type here (compare or combine it with a set "
-                      "descriptor)",
-                      a.pos);
+          return Fail(
+              "a set literal needs a set type here (compare or combine it with a set "
+              "descriptor)",
+              a.pos);
         }
         int32_t mask = 0;
         for (const auto& item : a.items) {
@@ -440,8 +442,7 @@ struct Compiler {
   }
   static bool IsSingle(const Ast& a) { return IsLeaf(*a.kids[0]) && IsLeaf(*a.kids[1]); }
 
-  bool Binary(const Ast& a, const TypeInfo* hint, std::vector<Instr>* code, TypeInfo* t,
-              Expr* ex) {
+  bool Binary(const Ast& a, const TypeInfo* hint, std::vector<Instr>* code, TypeInfo* t, Expr* ex) {
     const std::string& op = a.name;
     TypeInfo tl, tr;
     const TypeInfo kBool{VType::kBool, -1, 0, 1};
@@ -478,8 +479,8 @@ struct Compiler {
         if (!C(*a.kids[1], &sh, &cr, &tr, ex)) return false;
       }
       if (tl.t != VType::kEnum || tl.domain != tr.domain) {
-        return Fail("'in' needs a value of " + (*sc.domains)[tr.domain].name + " on its left, got " +
-                        TN(tl),
+        return Fail("'in' needs a value of " + (*sc.domains)[tr.domain].name +
+                        " on its left, got " + TN(tl),
                     a.pos);
       }
       code->insert(code->end(), cl.begin(), cl.end());
@@ -513,7 +514,8 @@ struct Compiler {
     // Comparisons.
     if (!Pair(a, nullptr, code, &tl, &tr, ex, false)) return false;
     bool eq = op == "==" || op == "!=";
-    bool same = tl.t == tr.t && (tl.t == VType::kInt || tl.t == VType::kBool || tl.domain == tr.domain);
+    bool same =
+        tl.t == tr.t && (tl.t == VType::kInt || tl.t == VType::kBool || tl.domain == tr.domain);
     if (!same || (!eq && tl.t != VType::kInt)) {
       return Fail("cannot compare " + TN(tl) + " " + op + " " + TN(tr) +
                       (eq ? "; compare values of one type" : "; '<' and friends take ints"),
@@ -530,7 +532,7 @@ struct Compiler {
         pins[&a] = Pin{y.op == Opc::kField, y.arg, x.arg};
       }
     }
-    Opc o = op == "==" ? Opc::kEq
+    Opc o = op == "=="   ? Opc::kEq
             : op == "!=" ? Opc::kNe
             : op == "<"  ? Opc::kLt
             : op == "<=" ? Opc::kLe
@@ -546,9 +548,17 @@ int StackDepth(const std::vector<Instr>& code) {
   int d = 0, m = 0;
   for (const auto& in : code) {
     switch (in.op) {
-      case Opc::kConst: case Opc::kDesc: case Opc::kField: ++d; break;
-      case Opc::kNot: case Opc::kCount: break;
-      default: --d; break;
+      case Opc::kConst:
+      case Opc::kDesc:
+      case Opc::kField:
+        ++d;
+        break;
+      case Opc::kNot:
+      case Opc::kCount:
+        break;
+      default:
+        --d;
+        break;
     }
     m = std::max(m, d);
   }
@@ -564,16 +574,20 @@ void SortUnique(std::vector<int32_t>* v) {
 
 std::string TypeName(const std::vector<Domain>& domains, const TypeInfo& t) {
   switch (t.t) {
-    case VType::kBool: return "bool";
-    case VType::kInt: return "int";
-    case VType::kEnum: return "enum " + domains[t.domain].name;
-    case VType::kSet: return "set of " + domains[t.domain].name;
+    case VType::kBool:
+      return "bool";
+    case VType::kInt:
+      return "int";
+    case VType::kEnum:
+      return "enum " + domains[t.domain].name;
+    case VType::kSet:
+      return "set of " + domains[t.domain].name;
   }
   return "?";
 }
 
-bool CompileExpr(std::string_view text, const ExprScope& scope, const TypeInfo* expect,
-                 Expr* out, std::string* error, int* offset) {
+bool CompileExpr(std::string_view text, const ExprScope& scope, const TypeInfo* expect, Expr* out,
+                 std::string* error, int* offset) {
   Parser p(text);
   auto ast = p.ParseOr();
   if (ast) {
@@ -616,10 +630,18 @@ int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields) {
   int sp = 0;
   for (const Instr& in : e.code) {
     switch (in.op) {
-      case Opc::kConst: st[sp++] = in.arg; break;
-      case Opc::kDesc: st[sp++] = values[in.arg]; break;
-      case Opc::kField: st[sp++] = fields ? fields[in.arg] : 0; break;
-      case Opc::kNot: st[sp - 1] = !st[sp - 1]; break;
+      case Opc::kConst:
+        st[sp++] = in.arg;
+        break;
+      case Opc::kDesc:
+        st[sp++] = values[in.arg];
+        break;
+      case Opc::kField:
+        st[sp++] = fields ? fields[in.arg] : 0;
+        break;
+      case Opc::kNot:
+        st[sp - 1] = !st[sp - 1];
+        break;
       case Opc::kCount:
         st[sp - 1] = __builtin_popcount(static_cast<uint32_t>(st[sp - 1]));
         break;
@@ -627,22 +649,53 @@ int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields) {
         int32_t b = st[--sp];
         int32_t& a = st[sp - 1];
         switch (in.op) {
-          case Opc::kAnd: a = a && b; break;
-          case Opc::kOr: a = a || b; break;
-          case Opc::kEq: a = a == b; break;
-          case Opc::kNe: a = a != b; break;
-          case Opc::kLt: a = a < b; break;
-          case Opc::kLe: a = a <= b; break;
-          case Opc::kGt: a = a > b; break;
-          case Opc::kGe: a = a >= b; break;
-          case Opc::kIn: a = (static_cast<uint32_t>(b) >> a) & 1u; break;
-          case Opc::kAddInt: a = static_cast<int32_t>(int64_t{a} + b); break;
-          case Opc::kSubInt: a = static_cast<int32_t>(int64_t{a} - b); break;
-          case Opc::kAddElem: a = a | static_cast<int32_t>(uint32_t{1} << b); break;
-          case Opc::kSubElem: a = a & ~static_cast<int32_t>(uint32_t{1} << b); break;
-          case Opc::kUnion: a = a | b; break;
-          case Opc::kMinus: a = a & ~b; break;
-          default: break;
+          case Opc::kAnd:
+            a = a && b;
+            break;
+          case Opc::kOr:
+            a = a || b;
+            break;
+          case Opc::kEq:
+            a = a == b;
+            break;
+          case Opc::kNe:
+            a = a != b;
+            break;
+          case Opc::kLt:
+            a = a < b;
+            break;
+          case Opc::kLe:
+            a = a <= b;
+            break;
+          case Opc::kGt:
+            a = a > b;
+            break;
+          case Opc::kGe:
+            a = a >= b;
+            break;
+          case Opc::kIn:
+            a = (static_cast<uint32_t>(b) >> a) & 1u;
+            break;
+          case Opc::kAddInt:
+            a = static_cast<int32_t>(int64_t{a} + b);
+            break;
+          case Opc::kSubInt:
+            a = static_cast<int32_t>(int64_t{a} - b);
+            break;
+          case Opc::kAddElem:
+            a = a | static_cast<int32_t>(uint32_t{1} << b);
+            break;
+          case Opc::kSubElem:
+            a = a & ~static_cast<int32_t>(uint32_t{1} << b);
+            break;
+          case Opc::kUnion:
+            a = a | b;
+            break;
+          case Opc::kMinus:
+            a = a & ~b;
+            break;
+          default:
+            break;
         }
       }
     }

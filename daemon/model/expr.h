@@ -23,8 +23,8 @@ struct ExprScope {
 // Compiles `text`. `expect` (optional) is the wanted type, used to resolve bare enum
 // value names and set literals. On error returns false with *error (what and how to fix)
 // and *offset (0-based byte offset into text where it went wrong).
-bool CompileExpr(std::string_view text, const ExprScope& scope, const TypeInfo* expect,
-                 Expr* out, std::string* error, int* offset);
+bool CompileExpr(std::string_view text, const ExprScope& scope, const TypeInfo* expect, Expr* out,
+                 std::string* error, int* offset);
 
 std::string TypeName(const std::vector<Domain>& domains, const TypeInfo& t);
 

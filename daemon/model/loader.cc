@@ -77,7 +77,8 @@ class Loader {
       return InvalidArgument(source_ + ":" + perr + "; fix the YAML syntax");
     }
     if (!root.is_map()) {
-      return InvalidArgument(source_ + ":1:1: a model file is a mapping (version:, model:, "
+      return InvalidArgument(source_ +
+                             ":1:1: a model file is a mapping (version:, model:, "
                              "states: ...); start from docs/task-models.md");
     }
     if (const YNode* tf = root.Find("tasks_file")) {
@@ -107,9 +108,7 @@ class Loader {
   std::string prescan_error_;
 
   void Error(const YNode& at, std::string msg) { Error(at.line, at.col, std::move(msg)); }
-  void Error(int line, int col, std::string msg) {
-    errs_.push_back({line, col, std::move(msg)});
-  }
+  void Error(int line, int col, std::string msg) { errs_.push_back({line, col, std::move(msg)}); }
 
   Result<std::shared_ptr<const Model>> Finish() {
     if (errs_.empty()) return std::shared_ptr<const Model>(m_);
@@ -139,7 +138,8 @@ class Loader {
     if (path[0] != '/' && !base_dir_.empty()) path = base_dir_ + "/" + path;
     std::ifstream f(path, std::ios::binary);
     if (!f) {
-      Error(tf, "cannot read tasks_file '" + path + "'; check the path (relative to the model file)");
+      Error(tf,
+            "cannot read tasks_file '" + path + "'; check the path (relative to the model file)");
       return false;
     }
     std::stringstream ss;
@@ -362,12 +362,18 @@ class Loader {
     {
       std::string unit = s.substr(i);
       int64_t mul = 0;
-      if (unit == "ns") mul = 1;
-      else if (unit == "us") mul = 1000;
-      else if (unit == "ms") mul = 1000000;
-      else if (unit == "s") mul = 1000000000;
-      else if (unit == "min") mul = 60000000000;
-      else goto bad;
+      if (unit == "ns")
+        mul = 1;
+      else if (unit == "us")
+        mul = 1000;
+      else if (unit == "ms")
+        mul = 1000000;
+      else if (unit == "s")
+        mul = 1000000000;
+      else if (unit == "min")
+        mul = 60000000000;
+      else
+        goto bad;
       if (whole > (int64_t{1} << 62) / mul) goto bad;
       *ns = whole * mul + frac * mul / frac_div;
       return true;
@@ -501,9 +507,12 @@ class Loader {
     };
     switch (t.t) {
       case VType::kBool:
-        if (n.scalar == "true") *v = 1;
-        else if (n.scalar == "false") *v = 0;
-        else return fail("true or false");
+        if (n.scalar == "true")
+          *v = 1;
+        else if (n.scalar == "false")
+          *v = 0;
+        else
+          return fail("true or false");
         return true;
       case VType::kInt:
         try {
@@ -567,8 +576,9 @@ class Loader {
         const std::string& name = k->scalar;
         if (!IsIdent(name) || name == "result" || name == "true" || name == "false" ||
             name == "count") {
-          Error(*k, "descriptor name '" + name + "' must be an identifier other than result, "
-                    "true, false, count");
+          Error(*k, "descriptor name '" + name +
+                        "' must be an identifier other than result, "
+                        "true, false, count");
           continue;
         }
         if (desc_by_name_.count(name)) {
@@ -619,8 +629,9 @@ class Loader {
               }
             }
             if (!found) {
-              Error(*c, "action class must be recognition, manipulation, speech, allocation or "
-                        "other");
+              Error(*c,
+                    "action class must be recognition, manipulation, speech, allocation or "
+                    "other");
             }
           }
           if (const YNode* dl = v.Find("deadline")) ParseDuration(*dl, &a.deadline_ns);
@@ -657,12 +668,15 @@ class Loader {
           continue;
         }
         std::string kind = Str(v.Find("kind"));
-        if (kind == "human_signal") e.input_kind = InputKind::kHumanSignal;
-        else if (kind == "operator") e.input_kind = InputKind::kOperator;
-        else if (kind == "observation") e.input_kind = InputKind::kObservation;
+        if (kind == "human_signal")
+          e.input_kind = InputKind::kHumanSignal;
+        else if (kind == "operator")
+          e.input_kind = InputKind::kOperator;
+        else if (kind == "observation")
+          e.input_kind = InputKind::kObservation;
         else {
-          Error(v.line ? v : k, "input " + e.name +
-                                    ": kind must be human_signal, operator or observation");
+          Error(v.line ? v : k,
+                "input " + e.name + ": kind must be human_signal, operator or observation");
           continue;
         }
         if (v.is_map()) CheckKeys(v, {"kind", "fields", "doc"}, "input " + e.name);
@@ -734,8 +748,9 @@ class Loader {
             AddEvent(std::move(e));
           } else if (m_->events[it->second].kind != EventKind::kActionResult ||
                      m_->events[it->second].action != a) {
-            Error(*inv, "event name '" + ev + "' of this invoke is already used by another "
-                        "input or action; give the invoke a distinct as: NAME");
+            Error(*inv, "event name '" + ev +
+                            "' of this invoke is already used by another "
+                            "input or action; give the invoke a distinct as: NAME");
           }
         }
       }
@@ -771,8 +786,9 @@ class Loader {
         Error(sn, "a state is a mapping {id: NAME, ...}");
         continue;
       }
-      CheckKeys(sn, {"id", "kind", "final", "parallel", "initial", "states", "regions", "entry",
-                     "exit", "transitions", "during", "doc"},
+      CheckKeys(sn,
+                {"id", "kind", "final", "parallel", "initial", "states", "regions", "entry", "exit",
+                 "transitions", "during", "doc"},
                 "state");
       std::string id = Str(sn.Find("id"));
       if (!IsIdent(id)) {
@@ -800,14 +816,17 @@ class Loader {
         Error(sn, "final state '" + id + "' cannot have states: or regions:");
       }
       if (kids && regions) Error(sn, "state '" + id + "' has both states: and regions:; pick one");
-      s.kind = is_final ? SKind::kFinal
+      s.kind = is_final      ? SKind::kFinal
                : is_parallel ? SKind::kParallel
-               : kids ? SKind::kCompound
-                      : SKind::kAtomic;
+               : kids        ? SKind::kCompound
+                             : SKind::kAtomic;
       if (const YNode* k = sn.Find("kind")) {
-        if (k->scalar == "static") s.klass = SClass::kStatic;
-        else if (k->scalar == "dynamic") s.klass = SClass::kDynamic;
-        else Error(*k, "kind must be static or dynamic (paper 000 §II-B)");
+        if (k->scalar == "static")
+          s.klass = SClass::kStatic;
+        else if (k->scalar == "dynamic")
+          s.klass = SClass::kDynamic;
+        else
+          Error(*k, "kind must be static or dynamic (paper 000 §II-B)");
       }
       if (sn.Find("parallel") && !regions) {
         Error(sn, "parallel state '" + id + "' needs regions: [{id, initial, states}]");
@@ -880,7 +899,8 @@ class Loader {
       }
       if (s.initial < 0) {
         Error(*init, "initial: '" + init->scalar + "' is not a child of '" +
-                         (i == 0 ? std::string("the top level") : s.id) + "'; name one of its states");
+                         (i == 0 ? std::string("the top level") : s.id) +
+                         "'; name one of its states");
       }
     }
   }
@@ -915,8 +935,8 @@ class Loader {
           list += (list.empty() ? "" : ", ") + m_->states[found[f]].id;
         }
         if (found.size() > 4) list += ", ...";
-        Error(at, "state name '" + name + "' is ambiguous here (" + list +
-                      "); write its dotted path");
+        Error(at,
+              "state name '" + name + "' is ambiguous here (" + list + "); write its dotted path");
         return -1;
       }
     }
@@ -1097,7 +1117,8 @@ class Loader {
     Transition t;
     t.kind = kind;
     t.source = owner;
-    std::string ev = m_->actions[action].name + (kind == TransKind::kFailure ? ".failure" : ".timeout");
+    std::string ev =
+        m_->actions[action].name + (kind == TransKind::kFailure ? ".failure" : ".timeout");
     auto it = m_->event_by_name.find(ev);
     if (it == m_->event_by_name.end()) {
       EventDef e;
@@ -1142,8 +1163,9 @@ class Loader {
     }
     for (const YNode& item : list.seq) {
       if (!item.is_map()) {
-        Error(item, "an output is a mapping {say: TEXT} | {set: {D: EXPR}} | {invoke: ACTION} | "
-                    "{raise: EVENT}");
+        Error(item,
+              "an output is a mapping {say: TEXT} | {set: {D: EXPR}} | {invoke: ACTION} | "
+              "{raise: EVENT}");
         continue;
       }
       if (const YNode* say = item.Find("say")) {
@@ -1165,9 +1187,9 @@ class Loader {
           const TypeInfo& dt = m_->descriptors[it->second].type;
           Op op{OpKind::kSet, it->second, {}};
           if (!CompileAt(v, v.scalar, event, &dt, &op.expr, "set " + k.scalar)) continue;
-          bool compatible = op.expr.type.t == dt.t &&
-                            (dt.t == VType::kInt || dt.t == VType::kBool ||
-                             op.expr.type.domain == dt.domain);
+          bool compatible =
+              op.expr.type.t == dt.t &&
+              (dt.t == VType::kInt || dt.t == VType::kBool || op.expr.type.domain == dt.domain);
           if (!compatible) {
             Error(v, "set " + k.scalar + ": type error: the descriptor is " +
                          TypeName(m_->domains, dt) + " but the value is " +
@@ -1192,8 +1214,10 @@ class Loader {
         iv.deadline_ns = m_->actions[a].deadline_ns;
         if (const YNode* dl = item.Find("deadline")) ParseDuration(*dl, &iv.deadline_ns);
         if (iv.deadline_ns < 0) {
-          Error(*inv, "invoke " + inv->scalar + " has no deadline; add deadline: 10s here or "
-                      "under actions: " + inv->scalar);
+          Error(*inv, "invoke " + inv->scalar +
+                          " has no deadline; add deadline: 10s here or "
+                          "under actions: " +
+                          inv->scalar);
         }
         const YNode* of = item.Find("on_failure");
         const YNode* ot = item.Find("on_timeout");
@@ -1366,14 +1390,16 @@ class Loader {
         for (int32_t t : ts) (m_->transitions[t].is_else ? elses : plain).push_back(t);
         if (elses.size() > 1) {
           const Transition& t = m_->transitions[elses[1]];
-          Error(t.line, t.col, "two else: transitions for input " + m_->events[ev].name +
-                                   " in state " + m_->states[si].id + "; keep one");
+          Error(t.line, t.col,
+                "two else: transitions for input " + m_->events[ev].name + " in state " +
+                    m_->states[si].id + "; keep one");
         }
         if (!elses.empty()) {
           if (plain.empty()) {
             const Transition& t = m_->transitions[elses[0]];
-            Error(t.line, t.col, "else: without a guarded sibling for input " +
-                                     m_->events[ev].name + "; drop else: or add the guarded case");
+            Error(t.line, t.col,
+                  "else: without a guarded sibling for input " + m_->events[ev].name +
+                      "; drop else: or add the guarded case");
           }
           m_->transitions[elses[0]].else_of = plain;
         }
@@ -1486,9 +1512,10 @@ class Loader {
     }
     for (size_t s = 1; s < n; ++s) {
       if (!reached[s]) {
-        Error(S[s].line, S[s].col, "state '" + S[s].id +
-                                       "' is unreachable: no transition or initial: enters it; "
-                                       "add a transition to it or remove it");
+        Error(S[s].line, S[s].col,
+              "state '" + S[s].id +
+                  "' is unreachable: no transition or initial: enters it; "
+                  "add a transition to it or remove it");
       }
     }
     // A way to a final state: least fixpoint over control states (guards ignored).
@@ -1536,7 +1563,8 @@ class Loader {
             for (int32_t b : {iv.on_failure, iv.on_timeout}) {
               const Transition& tr = m_->transitions[b];
               if (tr.target >= 0 && cf[tr.target] &&
-                  (iv.owner == static_cast<int32_t>(s) || IsAncestor(iv.owner, static_cast<int32_t>(s)))) {
+                  (iv.owner == static_cast<int32_t>(s) ||
+                   IsAncestor(iv.owner, static_cast<int32_t>(s)))) {
                 ok = true;
               }
             }
@@ -1553,16 +1581,18 @@ class Loader {
     }
     for (size_t s = 1; s < n; ++s) {
       if (reached[s] && !cf[s] && (S[s].kind == SKind::kAtomic || S[s].kind == SKind::kFinal)) {
-        Error(S[s].line, S[s].col, "no way from state '" + S[s].id +
-                                       "' to a final state; add a transition out of it (or of "
-                                       "a parent) that leads to one");
+        Error(S[s].line, S[s].col,
+              "no way from state '" + S[s].id +
+                  "' to a final state; add a transition out of it (or of "
+                  "a parent) that leads to one");
       }
     }
   }
 
   void Compile(const YNode& root) {
-    CheckKeys(root, {"version", "model", "doc", "tasks_file", "domains", "descriptors", "inputs",
-                     "actions", "initial", "states", "max_microsteps"},
+    CheckKeys(root,
+              {"version", "model", "doc", "tasks_file", "domains", "descriptors", "inputs",
+               "actions", "initial", "states", "max_microsteps"},
               "the model");
     if (Str(root.Find("version")) != "1") {
       const YNode* v = root.Find("version");

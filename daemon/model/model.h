@@ -15,12 +15,11 @@
 
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/status.hpp"
 
@@ -47,14 +46,14 @@ Result<std::shared_ptr<const Model>> LoadModelText(std::string_view text,
 
 // Counts reported by `hrcctl model` and docs/task-models.md.
 struct ModelSummary {
-  std::string name;            // `model:` key
-  std::string source_hash;     // SHA-256 hex of the model text (+ tasks_file text, if any)
-  int control_states = 0;      // atomic + final states (the paper's flat-machine basis)
-  int all_states = 0;          // every state including compound, parallel and regions
-  int edges = 0;               // transitions + every invoke's on_failure/on_timeout branch
-  int transitions = 0;         // transitions written as `on:`/`after:` (incl. template copies)
+  std::string name;         // `model:` key
+  std::string source_hash;  // SHA-256 hex of the model text (+ tasks_file text, if any)
+  int control_states = 0;   // atomic + final states (the paper's flat-machine basis)
+  int all_states = 0;       // every state including compound, parallel and regions
+  int edges = 0;            // transitions + every invoke's on_failure/on_timeout branch
+  int transitions = 0;      // transitions written as `on:`/`after:` (incl. template copies)
   int descriptors = 0;
-  int inputs = 0;              // declared external inputs (human signals, observations, ...)
+  int inputs = 0;                    // declared external inputs (human signals, observations, ...)
   std::vector<std::string> actions;  // action kinds the model invokes, sorted
 };
 ModelSummary Summarize(const Model& model);
@@ -70,7 +69,7 @@ struct RequestId {
   friend bool operator==(const RequestId&, const RequestId&) = default;
   friend auto operator<=>(const RequestId&, const RequestId&) = default;
 };
-std::string ToString(RequestId id);                      // "12.3"
+std::string ToString(RequestId id);                              // "12.3"
 std::optional<RequestId> ParseRequestId(std::string_view text);  // inverse; nullopt if bad
 
 enum class InputKind : uint8_t {
@@ -89,20 +88,20 @@ std::string_view OutcomeName(Outcome o);  // "ok", "failure", "timeout"
 // One input event as the core folds it. `seq` and `vtime_ns` come from the log record.
 struct Input {
   InputKind kind = InputKind::kStart;
-  std::string name;            // human signal / operator / observation name; ignored for
-                               // results and timers (they are matched by request_id)
-  RequestId request_id;        // kActionResult: the request it answers; kTimer: timer id
+  std::string name;                // human signal / operator / observation name; ignored for
+                                   // results and timers (they are matched by request_id)
+  RequestId request_id;            // kActionResult: the request it answers; kTimer: timer id
   Outcome outcome = Outcome::kOk;  // kActionResult only
-  nlohmann::json fields;       // result fields (ok results) or signal args; object or null
-  uint64_t seq = 0;            // log sequence number of this input
-  int64_t vtime_ns = 0;        // virtual time of this input
+  nlohmann::json fields;           // result fields (ok results) or signal args; object or null
+  uint64_t seq = 0;                // log sequence number of this input
+  int64_t vtime_ns = 0;            // virtual time of this input
 };
 
 // An action the robot side must run: dispatched by the core once durable.
 struct ActionRequest {
   RequestId id;
-  std::string action;        // "perception.track_hands", "motion.hold_tabletop", ...
-  std::string args_json;     // canonical JSON text (nlohmann dump(), keys sorted)
+  std::string action;             // "perception.track_hands", "motion.hold_tabletop", ...
+  std::string args_json;          // canonical JSON text (nlohmann dump(), keys sorted)
   int64_t deadline_vtime_ns = 0;  // input vtime + the invoke's deadline
 };
 
@@ -126,24 +125,24 @@ struct TimerArm {
 // One transition taken (microstep), in the order taken. Indices are into the model;
 // name them with StateName / TransitionLabel.
 struct Taken {
-  int32_t edge = -1;    // transition index (an invoke's failure/timeout branch has its own)
-  int32_t from = -1;    // source state index
-  int32_t to = -1;      // target state index (== from for a targetless transition)
-  int32_t event = -1;   // event index (EventName); internal events (done.state.X, raised)
+  int32_t edge = -1;   // transition index (an invoke's failure/timeout branch has its own)
+  int32_t from = -1;   // source state index
+  int32_t to = -1;     // target state index (== from for a targetless transition)
+  int32_t event = -1;  // event index (EventName); internal events (done.state.X, raised)
 };
 
 struct StepResult {
-  bool ignored = false;        // the state does not take the input; state unchanged
-  std::string reason;          // why ignored, e.g. "request 12.0 is not pending (late,
-                               // duplicated or unknown result)"; empty when not ignored
+  bool ignored = false;  // the state does not take the input; state unchanged
+  std::string reason;    // why ignored, e.g. "request 12.0 is not pending (late,
+                         // duplicated or unknown result)"; empty when not ignored
   std::vector<Taken> taken;
   std::vector<ActionRequest> requests;
   std::vector<Message> messages;
   std::vector<TimerArm> timers_armed;
   std::vector<RequestId> timers_cancelled;    // armed earlier, no longer wanted
   std::vector<RequestId> requests_cancelled;  // pending requests whose owner state exited
-  bool finished = false;       // a top-level final state is active after this step
-  void Clear();                // empties every vector, keeps their capacity
+  bool finished = false;                      // a top-level final state is active after this step
+  void Clear();                               // empties every vector, keeps their capacity
 };
 
 // ---------------------------------------------------------------------------------------
@@ -171,10 +170,10 @@ struct ArmedTimer {
 struct State {
   bool started = false;
   bool finished = false;
-  std::vector<uint64_t> active;   // bitset over state indices (the configuration)
-  std::vector<int32_t> values;    // one per descriptor (bool 0/1, enum index, int, set mask)
-  std::vector<Pending> pending;   // sorted by id
-  std::vector<ArmedTimer> timers; // sorted by id
+  std::vector<uint64_t> active;    // bitset over state indices (the configuration)
+  std::vector<int32_t> values;     // one per descriptor (bool 0/1, enum index, int, set mask)
+  std::vector<Pending> pending;    // sorted by id
+  std::vector<ArmedTimer> timers;  // sorted by id
   friend bool operator==(const State&, const State&) = default;
 };
 
@@ -212,7 +211,7 @@ std::string StateHash(const Model& model, const State& state);
 // ---------------------------------------------------------------------------------------
 // Names, JSON, DOT
 
-std::string_view StateName(const Model& model, int32_t state);   // full id, e.g. "robot.exec_T5"
+std::string_view StateName(const Model& model, int32_t state);  // full id, e.g. "robot.exec_T5"
 std::string_view EventName(const Model& model, int32_t event);
 // "holding --perception.count_legs [result.far_leg]--> estimating_legs"
 std::string TransitionLabel(const Model& model, int32_t edge);
@@ -243,10 +242,10 @@ std::string ToDot(const Model& model, const State* current = nullptr);
 // failure and its timeout, every armed timer, and every declared external input with
 // every value of its fields. Bounded by max_states.
 struct ExploreReport {
-  size_t states = 0;            // distinct abstract states reached
-  size_t edges = 0;             // distinct (state, input) -> state steps that moved
-  bool complete = false;        // false if max_states was hit
-  size_t finals = 0;            // states with finished == true
+  size_t states = 0;                   // distinct abstract states reached
+  size_t edges = 0;                    // distinct (state, input) -> state steps that moved
+  bool complete = false;               // false if max_states was hit
+  size_t finals = 0;                   // states with finished == true
   std::vector<std::string> dead_ends;  // up to 10: states from which no final is reachable
   // Distinct active-configuration sets reached (the control-state basis), and the
   // distinct (configuration, descriptors) pairs ignoring pending requests.

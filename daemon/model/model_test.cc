@@ -2,11 +2,11 @@
 // regions with a done event, raise, `after` timers, deadlines fired as timers, else
 // guards, set updates with saturation, request numbering, JSON of a step, Step vs
 // StepInPlace, and canonical encoding across two loads of the same text.
+#include "daemon/model/model.h"
+
 #include <gtest/gtest.h>
 
 #include <string>
-
-#include "daemon/model/model.h"
 
 namespace hrc::model {
 namespace {

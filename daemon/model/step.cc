@@ -10,8 +10,8 @@
 namespace hrc::model {
 namespace {
 
-const char* const kWords[] = {"zero", "one", "two", "three", "four", "five", "six",
-                              "seven", "eight", "nine", "ten", "eleven", "twelve"};
+const char* const kWords[] = {"zero",  "one",   "two",  "three", "four",   "five",  "six",
+                              "seven", "eight", "nine", "ten",   "eleven", "twelve"};
 
 constexpr int kMaxSelected = 64;
 constexpr int kMaxFields = 64;
@@ -108,8 +108,9 @@ struct Ctx {
           FillArgs(m, iv.args, s.values.data(), fields, &r.args_json);
           r.deadline_vtime_ns = in.vtime_ns + iv.deadline_ns;
           Pending p{r.id, op.index, iv.owner, r.deadline_vtime_ns};
-          auto pos = std::upper_bound(s.pending.begin(), s.pending.end(), p,
-                                      [](const Pending& a, const Pending& b) { return a.id < b.id; });
+          auto pos =
+              std::upper_bound(s.pending.begin(), s.pending.end(), p,
+                               [](const Pending& a, const Pending& b) { return a.id < b.id; });
           s.pending.insert(pos, p);
           out.timers_armed.push_back({r.id, TimerKind::kDeadline, r.deadline_vtime_ns});
           out.requests.push_back(std::move(r));
@@ -314,8 +315,10 @@ void StepResult::Clear() {
 
 std::string ValueText(const Model& m, const TypeInfo& t, int32_t v) {
   switch (t.t) {
-    case VType::kBool: return v ? "true" : "false";
-    case VType::kInt: return std::to_string(v);
+    case VType::kBool:
+      return v ? "true" : "false";
+    case VType::kInt:
+      return std::to_string(v);
     case VType::kEnum:
       return v >= 0 && v < static_cast<int32_t>(m.domains[t.domain].values.size())
                  ? m.domains[t.domain].values[v]
@@ -334,8 +337,12 @@ std::string ValueText(const Model& m, const TypeInfo& t, int32_t v) {
 
 void AppendValueJson(const Model& m, const TypeInfo& t, int32_t v, std::string* out) {
   switch (t.t) {
-    case VType::kBool: *out += v ? "true" : "false"; return;
-    case VType::kInt: *out += std::to_string(v); return;
+    case VType::kBool:
+      *out += v ? "true" : "false";
+      return;
+    case VType::kInt:
+      *out += std::to_string(v);
+      return;
     case VType::kEnum:
       *out += '"';
       *out += ValueText(m, t, v);
@@ -470,10 +477,12 @@ bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nloh
       }
       case VType::kEnum: {
         const auto& vals = m.domains[f.type.domain].values;
-        auto it = v->is_string() ? std::find(vals.begin(), vals.end(), v->get_ref<const std::string&>())
-                                 : vals.end();
+        auto it = v->is_string()
+                      ? std::find(vals.begin(), vals.end(), v->get_ref<const std::string&>())
+                      : vals.end();
         if (it == vals.end()) {
-          *error = "field '" + f.name + "' must be one of " + ValueText(m, {VType::kSet, f.type.domain, 0, 0}, -1);
+          *error = "field '" + f.name + "' must be one of " +
+                   ValueText(m, {VType::kSet, f.type.domain, 0, 0}, -1);
           return false;
         }
         out[i] = static_cast<int32_t>(it - vals.begin());
@@ -487,8 +496,9 @@ bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nloh
         }
         int32_t mask = 0;
         for (const auto& e : *v) {
-          auto it = e.is_string() ? std::find(vals.begin(), vals.end(), e.get_ref<const std::string&>())
-                                  : vals.end();
+          auto it = e.is_string()
+                        ? std::find(vals.begin(), vals.end(), e.get_ref<const std::string&>())
+                        : vals.end();
           if (it == vals.end()) {
             *error = "field '" + f.name + "' has a value outside " + m.domains[f.type.domain].name;
             return false;
@@ -591,8 +601,8 @@ void StepInPlace(const Model& m, State* state, const Input& in, StepResult* out)
       auto it = find_pending(in.request_id);
       if (it != s.pending.end()) {
         if (in.vtime_ns < it->deadline_vtime_ns) {
-          return Ignore(out, "deadline timer " + ToString(in.request_id) +
-                                 " fired before the deadline");
+          return Ignore(out,
+                        "deadline timer " + ToString(in.request_id) + " fired before the deadline");
         }
         return branch(it, true, false);
       }
@@ -617,8 +627,8 @@ void StepInPlace(const Model& m, State* state, const Input& in, StepResult* out)
       }
       int n = c.Select(e->second, fields.data(), 0, static_cast<int32_t>(m.states.size()), &sel);
       if (n == 0) {
-        return Ignore(out, "no active state takes input '" + in.name + "' now (active: " +
-                               ActiveList(m, s) + ")");
+        return Ignore(out, "no active state takes input '" + in.name +
+                               "' now (active: " + ActiveList(m, s) + ")");
       }
       c.Microstep(sel.data(), n, fields.data());
       c.RunInternal();

@@ -103,7 +103,8 @@ class TableDriver {
     l.input = in;
     l.ignored = last_.ignored;
     for (const auto& t : last_.taken) {
-      l.moves.push_back(std::string(StateName(m_, t.from)) + "->" + std::string(StateName(m_, t.to)));
+      l.moves.push_back(std::string(StateName(m_, t.from)) + "->" +
+                        std::string(StateName(m_, t.to)));
     }
     for (const auto& msg : last_.messages) l.messages.push_back(msg.text);
     log_.push_back(std::move(l));

@@ -89,7 +89,8 @@ void CheckCaptions(const std::vector<Logged>& log, const std::vector<Caption>& c
   EXPECT_EQ(k, got.size()) << "more moves than the captions list";
 }
 
-const char* kEndAction = "I recognise the end of your action. I will estimate the pose of the tabletop.";
+const char* kEndAction =
+    "I recognise the end of your action. I will estimate the pose of the tabletop.";
 const char* kHold = "I'm going to hold the tabletop.";
 const char* kHolding = "I am holding the tabletop.";
 const char* kAttaching = "You are attaching a leg.";
@@ -145,8 +146,9 @@ TEST(TableModel, Sequence1FourLegsNoPass) {
        {{"recognize_putting->estimating_tabletop", kEndAction},
         {"estimating_tabletop->grasping", kHold}}},
       {"(g)(h) the user attaches the third and the fourth leg",
-       Concat(Concat({{"grasping->holding", kHolding}}, OneLeg("holding", "Three legs are attached.")),
-              OneLeg("finishing", "Four legs are attached. I will release the tabletop."))},
+       Concat(
+           Concat({{"grasping->holding", kHolding}}, OneLeg("holding", "Three legs are attached.")),
+           OneLeg("finishing", "Four legs are attached. I will release the tabletop."))},
       {"(i) the assembly is completed",
        {{"finishing->done", "The assembly is complete. Thank you."}}},
   };

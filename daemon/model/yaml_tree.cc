@@ -1,10 +1,12 @@
 // daemon/model/yaml_tree.cc — yaml-cpp into the owned YNode tree, bounded.
 #include "daemon/model/yaml_tree.h"
 
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
 #include <exception>
 #include <string>
-
-#include <yaml-cpp/yaml.h>
 
 namespace hrc::model {
 namespace {
@@ -63,7 +65,7 @@ struct Converter {
             }
           }
           if (!Convert(kv.second, &value, depth + 1)) return false;
-          out->map.emplace_back(std::move(key), std::move(value));
+          out->map.push_back(YEntry{std::move(key), std::move(value)});
         }
         return true;
     }
@@ -96,9 +98,10 @@ bool ParseYaml(std::string_view text, YNode* out, std::string* error) {
     YAML::Node root = YAML::Load(std::string(text));
     Converter c;
     if (!c.Convert(root, out, 0)) {
-      *error = c.error.find(':') != std::string::npos && isdigit(static_cast<unsigned char>(c.error[0]))
-                   ? c.error
-                   : "1:1: " + c.error;
+      *error =
+          c.error.find(':') != std::string::npos && isdigit(static_cast<unsigned char>(c.error[0]))
+              ? c.error
+              : "1:1: " + c.error;
       return false;
     }
     return true;

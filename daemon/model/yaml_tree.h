@@ -11,20 +11,29 @@
 
 namespace hrc::model {
 
+struct YEntry;
+
 struct YNode {
   enum class Kind { kNull, kScalar, kSeq, kMap };
   Kind kind = Kind::kNull;
   std::string scalar;
   std::vector<YNode> seq;
-  std::vector<std::pair<YNode, YNode>> map;  // keys are scalars; document order
-  int line = 0, col = 0;                     // 1-based; 0 = synthesised
-  bool quoted = false;                       // a quoted scalar: its text starts at col + 1
+  std::vector<YEntry> map;  // keys are scalars; document order
+  int line = 0, col = 0;    // 1-based; 0 = synthesised
+  bool quoted = false;      // a quoted scalar: its text starts at col + 1
 
   bool is_map() const { return kind == Kind::kMap; }
   bool is_seq() const { return kind == Kind::kSeq; }
   bool is_scalar() const { return kind == Kind::kScalar; }
   bool is_null() const { return kind == Kind::kNull; }
   const YNode* Find(std::string_view key) const;
+};
+
+// One mapping entry (a struct, not std::pair: pair<YNode, YNode> inside YNode would be an
+// incomplete type).
+struct YEntry {
+  YNode first;   // the key
+  YNode second;  // the value
 };
 
 // Parses YAML text into a tree. Bounds: 200,000 nodes, depth 64 (aliases are expanded,

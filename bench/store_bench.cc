@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -144,11 +145,28 @@ void BM_AppendNone(benchmark::State& state) {
     auto t_appended = Clock::now();
     if (!(*s)->WaitDurable(last).ok()) state.SkipWithError("wait failed");
     auto t1 = Clock::now();
+    s->reset();
+    // Bare baseline: the same bytes pwritten in 256 KiB chunks, no sync.
+    double bare = 0;
+    {
+      std::string path = dir + "/bare";
+      int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0644);
+      std::string chunk(256 * 1024, 'b');
+      uint64_t total = n * hs::RecordSize(kPayload);
+      auto b0 = Clock::now();
+      for (uint64_t off = 0; off < total; off += chunk.size()) {
+        if (::pwrite(fd, chunk.data(), chunk.size(), static_cast<off_t>(off)) < 0) std::abort();
+      }
+      auto b1 = Clock::now();
+      ::close(fd);
+      bare = static_cast<double>(n) / Seconds(b0, b1);
+    }
+    state.counters["bare_pwrite_ev_per_s"] = bare;
+    state.counters["ratio_to_bare"] = static_cast<double>(n) / Seconds(t0, t1) / bare;
     state.counters["ev_per_s"] = static_cast<double>(n) / Seconds(t0, t1);
     state.counters["append_call_ev_per_s"] = static_cast<double>(n) / Seconds(t0, t_appended);
     state.counters["goal_ev_per_s"] = 1e6;
     state.counters["ratio_to_goal"] = static_cast<double>(n) / Seconds(t0, t1) / 1e6;
-    s->reset();
     std::filesystem::remove_all(dir);
   }
 }
@@ -163,12 +181,18 @@ uint64_t BareReadWithCrc(const std::string& wal, uint32_t* sink) {
   }
   std::sort(names.begin(), names.end());
   uint64_t records = 0;
-  std::string buf(1 << 20, '\0');
+  static std::string file;  // reused: no page faults for fresh memory after the first run
   for (const auto& n : names) {
     int fd = ::open(n.c_str(), O_RDONLY);
-    std::string file;
+    off_t size = ::lseek(fd, 0, SEEK_END);
+    file.resize(static_cast<size_t>(size));
+    size_t got = 0;
     ssize_t r;
-    while ((r = ::read(fd, buf.data(), buf.size())) > 0) file.append(buf.data(), r);
+    while (got < file.size() &&
+           (r = ::pread(fd, file.data() + got, std::min<size_t>(1 << 20, file.size() - got),
+                        static_cast<off_t>(got))) > 0) {
+      got += static_cast<size_t>(r);
+    }
     ::close(fd);
     const auto* p = reinterpret_cast<const uint8_t*>(file.data());
     size_t off = hs::kSegmentHeaderSize;

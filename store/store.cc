@@ -214,8 +214,8 @@ Result<bool> ReaderImpl::Next(Record* out) {
       if (!have.ok()) return have.status();
       if (!*have) break;
       e = DecodeHeader(At(off_).subspan(0, kRecordHeaderSize), max, &h);
-      if (e == DecodeError::kTruncated) {  // header fine, the body is past the buffer
-        auto body = Fill(off_, RecordSize(Get32(At(off_).data())), true);
+      if (e == DecodeError::kTruncated) {  // header fine; the 48-byte view holds no body
+        auto body = Fill(off_, RecordSize(Get32(At(off_).data())), false);
         if (!body.ok()) return body.status();
         e = DecodeHeader(At(off_), max, &h);
       } else if (e == DecodeError::kOk && RecordSize(h.payload_len) > kRecordHeaderSize) {

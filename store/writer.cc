@@ -4,6 +4,10 @@
 #include "store/record.h"
 
 namespace hrc::store {
+namespace {
+constexpr uint64_t kLingerBytes = 256 * 1024;
+constexpr auto kLinger = std::chrono::microseconds(200);
+}  // namespace
 
 Writer::Writer(FileSystem* fs, std::string wal_dir, const Options& options, WriterStart start)
     : fs_(fs), wal_dir_(std::move(wal_dir)), options_(options), log_id_(start.log_id) {
@@ -104,6 +108,11 @@ void Writer::Run() {
       work_cv_.wait(l, ready);
     }
     writer_idle_ = false;
+    if (!always && !stop_ && pending_bytes_ < kLingerBytes) {
+      // kNone/kBatch have no fdatasync to gather a group behind: linger briefly so
+      // one pwrite carries many appends instead of one wake-up per append.
+      work_cv_.wait_for(l, kLinger, [&] { return stop_ || pending_bytes_ >= kLingerBytes; });
+    }
     if (health_.state == HealthState::kFailed) {
       chunks_.clear();
       pending_bytes_ = 0;

@@ -21,7 +21,7 @@ namespace hrc::model::testing {
 struct TableScript {
   std::array<std::string, 4> order{"A1", "A2", "B1", "B2"};  // leg positions in attach order
   std::string first_side = "A";  // the side facing the user when the tabletop is put down
-  int far_leg_at_hold = -1;      // k-th hold (0-based) at which a leg lies far from the user
+  int far_leg_at_hold = -1;  // k-th leg count (0-based; one per entry of holding) that sees a far leg
   bool no_grasp_first = false;   // the first pose estimation finds no grasp point
   bool grasp_fails_first = false;
   bool verify_fails_first = false;

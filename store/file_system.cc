@@ -455,7 +455,8 @@ void MemFileSystem::PowerLoss(uint64_t seed) {
       uint64_t e = std::min<uint64_t>(b + 512, len);
       // A lost sector loses what was written to it since the sync; bytes it held
       // that were already synced keep their value (fdatasync is not undone).
-      auto written = [&](uint64_t i) { return i < node->touched.size() && node->touched[i]; };
+      const std::vector<bool>& touched = node->touched;  // clang 14: no lambda capture of bindings
+      auto written = [&touched](uint64_t i) { return i < touched.size() && touched[i]; };
       switch (rng() % 3) {
         case 0:  // survives
           for (uint64_t i = b; i < e; ++i) next[i] = i < node->data.size() ? node->data[i] : 0;

@@ -72,7 +72,8 @@ PolicyRow RunPolicy(const Instance& inst, Policy p, int iterations) {
   auto r = Simulate(inst, o);
   PolicyRow out;
   if (!r.ok()) {
-    std::fprintf(stderr, "%s %s: %s\n", inst.name.c_str(), PolicyName(p), r.status().ToString().c_str());
+    std::fprintf(stderr, "%s %s: %s\n", inst.name.c_str(), PolicyName(p),
+                 r.status().ToString().c_str());
     std::exit(2);
   }
   out.makespan = r->makespan_s;
@@ -161,15 +162,22 @@ int main(int argc, char** argv) {
   Args a;
   for (int i = 1; i < argc; ++i) {
     std::string s = argv[i];
-    if (s == "--quick") a.quick = true;
-    else if (s == "--filter" && i + 1 < argc) a.filter = argv[++i];
-    else if (s == "--json" && i + 1 < argc) a.json_out = argv[++i];
-    else if (s == "--instances" && i + 1 < argc) a.instances_dir = argv[++i];
-    else if (s == "--exact-limit" && i + 1 < argc) a.exact_limit_s = std::atof(argv[++i]);
-    else if (s == "--seeds" && i + 1 < argc) a.seeds = std::max(1, std::atoi(argv[++i]));
+    if (s == "--quick")
+      a.quick = true;
+    else if (s == "--filter" && i + 1 < argc)
+      a.filter = argv[++i];
+    else if (s == "--json" && i + 1 < argc)
+      a.json_out = argv[++i];
+    else if (s == "--instances" && i + 1 < argc)
+      a.instances_dir = argv[++i];
+    else if (s == "--exact-limit" && i + 1 < argc)
+      a.exact_limit_s = std::atof(argv[++i]);
+    else if (s == "--seeds" && i + 1 < argc)
+      a.seeds = std::max(1, std::atoi(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: alloc_bench [--quick] [--filter SUBSTR] [--json FILE] "
-                           "[--instances DIR] [--exact-limit S] [--seeds N]\n");
+      std::fprintf(stderr,
+                   "usage: alloc_bench [--quick] [--filter SUBSTR] [--json FILE] "
+                   "[--instances DIR] [--exact-limit S] [--seeds N]\n");
       return 2;
     }
   }
@@ -180,8 +188,9 @@ int main(int argc, char** argv) {
 
   // --- Crusher: the paper's figures beside ours (calibration, not reproduction) ---
   std::printf("# Crusher unit (paper 001), durations of our own calibrated to greedy's gain\n");
-  std::printf("| E_L | policy | makespan s | vs sequential | paper | human idle s | robot idle s |"
-              " both busy | W end | W peak | time W>0 s | X peak | time X>X_max s |\n");
+  std::printf(
+      "| E_L | policy | makespan s | vs sequential | paper | human idle s | robot idle s |"
+      " both busy | W end | W peak | time W>0 s | X peak | time X>X_max s |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   auto cell = LoadCell(std::string(HRC_SOURCE_DIR) + "/config", "crusher");
   if (!cell.ok()) {
@@ -200,20 +209,25 @@ int main(int argc, char** argv) {
     for (const char* p : {"sequential", "greedy", "planned"}) {
       const PolicyRow& r = row.pol[p];
       const char* paper = std::strcmp(p, "greedy") ? "" : (lim > 0.3 ? "-31%" : "-34%");
-      std::printf("| %.2f | %s | %.1f | %+.1f%% | %s | %.1f | %.1f | %.0f%% | %.3f | %.3f | %.1f | %.2f | %.1f |\n",
-                  lim, p, r.makespan, Gap(r.makespan, seq), paper, r.idle_h, r.idle_r, 100 * r.both,
-                  r.w_end, r.w_peak, r.over_eq5, r.x_peak, r.over_x);
+      std::printf(
+          "| %.2f | %s | %.1f | %+.1f%% | %s | %.1f | %.1f | %.0f%% | %.3f | %.3f | %.1f | %.2f | "
+          "%.1f |\n",
+          lim, p, r.makespan, Gap(r.makespan, seq), paper, r.idle_h, r.idle_r, 100 * r.both,
+          r.w_end, r.w_peak, r.over_eq5, r.x_peak, r.over_x);
     }
-    std::printf("| %.2f | exact (makespan only) | %.1f%s | %+.1f%% | | | | | | | | | |\n", lim, row.exact,
-                row.exact_opt ? "" : " (not proven)", Gap(row.exact, seq));
-    std::printf("| %.2f | lower bound | %.1f | %+.1f%% | | | | | | | | | |\n", lim, row.lb, Gap(row.lb, seq));
+    std::printf("| %.2f | exact (makespan only) | %.1f%s | %+.1f%% | | | | | | | | | |\n", lim,
+                row.exact, row.exact_opt ? "" : " (not proven)", Gap(row.exact, seq));
+    std::printf("| %.2f | lower bound | %.1f | %+.1f%% | | | | | | | | | |\n", lim, row.lb,
+                Gap(row.lb, seq));
     // The constrained reference: the best schedule that keeps X(t) <= X_max.
     Row rc = row;
     Exact(rc, inst, a.exact_limit_s, true,
           row.pol["planned"].violation <= 1e-9 ? row.pol["planned"].makespan : 0);
     char ex[64];
-    if (rc.exact_feasible) std::snprintf(ex, sizeof ex, "%.1f%s", rc.exact, rc.exact_opt ? "" : " (not proven)");
-    else std::snprintf(ex, sizeof ex, "%s", rc.exact_opt ? "infeasible" : "none found in limit");
+    if (rc.exact_feasible)
+      std::snprintf(ex, sizeof ex, "%.1f%s", rc.exact, rc.exact_opt ? "" : " (not proven)");
+    else
+      std::snprintf(ex, sizeof ex, "%s", rc.exact_opt ? "infeasible" : "none found in limit");
     std::printf("| %.2f | exact with X<=X_max | %s | %+.1f%% | | | | | | | | | |\n", lim, ex,
                 rc.exact_feasible ? Gap(rc.exact, seq) : 0.0);
     rows.push_back(row);
@@ -237,7 +251,8 @@ int main(int argc, char** argv) {
   }
 
   // --- Study A: generated, makespan only ---
-  const std::vector<int> sizes = a.quick ? std::vector<int>{10, 20} : std::vector<int>{10, 20, 30, 50, 100};
+  const std::vector<int> sizes =
+      a.quick ? std::vector<int>{10, 20} : std::vector<int>{10, 20, 30, 50, 100};
   const int seeds = a.quick ? 2 : a.seeds;
   const double densities[] = {0.1, 0.3, 0.6}, slowdowns[] = {1.0, 1.5, 2.5}, shares[] = {0.1, 0.4};
   std::map<std::string, Agg> fam_agg;
@@ -283,18 +298,21 @@ int main(int argc, char** argv) {
           }
       }
   std::printf("\n# Study A: generated instances, makespan only (no workload limit)\n");
-  std::printf("| family | instances | solved exactly | greedy vs opt | planned vs opt | greedy gap closed (opt) |"
-              " sequential vs LB | greedy vs LB | planned vs LB | greedy gap closed (LB) |\n");
+  std::printf(
+      "| family | instances | solved exactly | greedy vs opt | planned vs opt | greedy gap closed "
+      "(opt) |"
+      " sequential vs LB | greedy vs LB | planned vs LB | greedy gap closed (LB) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   double all_p_opt = 0, all_num = 0, all_den = 0, all_lb_num = 0, all_lb_den = 0;
   int all_opt = 0;
   for (const auto& [fam, ag] : fam_agg) {
-    std::printf("| %s | %d | %d | %+.2f%% | %+.2f%% | %s | %+.1f%% | %+.1f%% | %+.1f%% | %.0f%% |\n", fam.c_str(),
-                ag.n, ag.with_opt, ag.with_opt ? ag.g_opt / ag.with_opt : 0,
-                ag.with_opt ? ag.p_opt / ag.with_opt : 0,
-                ag.closed_den > 1e-9 ? Pct(100 * ag.closed_num / ag.closed_den).c_str() : "greedy optimal",
-                ag.s_lb / ag.n, ag.g_lb / ag.n, ag.p_lb / ag.n,
-                ag.closed_lb_den > 1e-9 ? 100 * ag.closed_lb_num / ag.closed_lb_den : 100.0);
+    std::printf(
+        "| %s | %d | %d | %+.2f%% | %+.2f%% | %s | %+.1f%% | %+.1f%% | %+.1f%% | %.0f%% |\n",
+        fam.c_str(), ag.n, ag.with_opt, ag.with_opt ? ag.g_opt / ag.with_opt : 0,
+        ag.with_opt ? ag.p_opt / ag.with_opt : 0,
+        ag.closed_den > 1e-9 ? Pct(100 * ag.closed_num / ag.closed_den).c_str() : "greedy optimal",
+        ag.s_lb / ag.n, ag.g_lb / ag.n, ag.p_lb / ag.n,
+        ag.closed_lb_den > 1e-9 ? 100 * ag.closed_lb_num / ag.closed_lb_den : 100.0);
     all_p_opt += ag.p_opt;
     all_opt += ag.with_opt;
     all_num += ag.closed_num;
@@ -303,10 +321,14 @@ int main(int argc, char** argv) {
     all_lb_den += ag.closed_lb_den;
   }
   if (all_opt)
-    std::printf("\nplanned vs proven optimum, mean over %d instances: %+.2f%% (goal <= 3%%)\n", all_opt,
-                all_p_opt / all_opt);
-  if (all_den > 0) std::printf("greedy's gap to the optimum closed by planned: %.0f%% (goal >= 50%%)\n", 100 * all_num / all_den);
-  if (all_lb_den > 0) std::printf("greedy's gap to the lower bound closed by planned: %.0f%%\n", 100 * all_lb_num / all_lb_den);
+    std::printf("\nplanned vs proven optimum, mean over %d instances: %+.2f%% (goal <= 3%%)\n",
+                all_opt, all_p_opt / all_opt);
+  if (all_den > 0)
+    std::printf("greedy's gap to the optimum closed by planned: %.0f%% (goal >= 50%%)\n",
+                100 * all_num / all_den);
+  if (all_lb_den > 0)
+    std::printf("greedy's gap to the lower bound closed by planned: %.0f%%\n",
+                100 * all_lb_num / all_lb_den);
   int exact_runs = 0, exact_proven = 0;
   double exact_max_s = 0;
   for (const auto& r : rows)
@@ -315,9 +337,14 @@ int main(int argc, char** argv) {
       exact_proven += r.exact_opt;
       exact_max_s = std::max(exact_max_s, r.exact_s);
     }
-  std::printf("exact reference: %d runs, %d proven optimal, longest %.1f s\n", exact_runs, exact_proven, exact_max_s);
-  std::printf("\n# Time per decision (JSON in, JSON out), first decision of each run (all tasks remaining)\n");
-  std::printf("| tasks | planned mean ms | planned max ms | greedy mean ms | ratio planned/greedy |\n|---|---|---|---|---|\n");
+  std::printf("exact reference: %d runs, %d proven optimal, longest %.1f s\n", exact_runs,
+              exact_proven, exact_max_s);
+  std::printf(
+      "\n# Time per decision (JSON in, JSON out), first decision of each run (all tasks "
+      "remaining)\n");
+  std::printf(
+      "| tasks | planned mean ms | planned max ms | greedy mean ms | ratio planned/greedy "
+      "|\n|---|---|---|---|---|\n");
   for (const auto& [n, v] : first_ms) {
     double mean = 0, mx = 0, gm = 0;
     for (double x : v) mean += x, mx = std::max(mx, x);
@@ -328,10 +355,13 @@ int main(int argc, char** argv) {
   }
 
   // --- Study B: workload limit as a constraint ---
-  std::printf("\n# Study B: generated instances at E_L = 0.2 (planned keeps X <= X_max = 2, r = 0.5)\n");
-  std::printf("| family | instances | feasible (exact) | planned above X_max where feasible | greedy above X_max |"
-              " planned mean time X>X_max s | greedy mean time X>X_max s | greedy mean time W>0 s |"
-              " planned vs constrained opt | greedy makespan vs planned |\n");
+  std::printf(
+      "\n# Study B: generated instances at E_L = 0.2 (planned keeps X <= X_max = 2, r = 0.5)\n");
+  std::printf(
+      "| family | instances | feasible (exact) | planned above X_max where feasible | greedy above "
+      "X_max |"
+      " planned mean time X>X_max s | greedy mean time X>X_max s | greedy mean time W>0 s |"
+      " planned vs constrained opt | greedy makespan vs planned |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (double d : densities)
     for (double sl : slowdowns)
@@ -370,32 +400,42 @@ int main(int argc, char** argv) {
             g_vs_p += Gap(G.makespan, P.makespan);
             rows.push_back(std::move(row));
           }
-        std::printf("| %s | %d | %d | %d | %d | %.1f | %.1f | %.1f | %s | %+.1f%% |\n", fam, cnt, feas, p_bad, g_bad,
-                    p_over / cnt, g_over / cnt, g_w / cnt,
-                    with_opt ? Pct(p_gap / with_opt).c_str() : "-",
-                    g_vs_p / cnt);
+        std::printf("| %s | %d | %d | %d | %d | %.1f | %.1f | %.1f | %s | %+.1f%% |\n", fam, cnt,
+                    feas, p_bad, g_bad, p_over / cnt, g_over / cnt, g_w / cnt,
+                    with_opt ? Pct(p_gap / with_opt).c_str() : "-", g_vs_p / cnt);
       }
 
   if (!a.json_out.empty()) {
     nlohmann::json out = nlohmann::json::array();
     for (const auto& r : rows) {
-      nlohmann::json j = {{"family", r.family}, {"name", r.name}, {"tasks", r.n}, {"lower_bound", r.lb}};
+      nlohmann::json j = {
+          {"family", r.family}, {"name", r.name}, {"tasks", r.n}, {"lower_bound", r.lb}};
       if (r.exact_run)
-        j["exact"] = {{"optimal", r.exact_opt}, {"feasible", r.exact_feasible}, {"makespan", r.exact},
-                      {"bound", r.exact_bound}, {"seconds", r.exact_s}};
+        j["exact"] = {{"optimal", r.exact_opt},
+                      {"feasible", r.exact_feasible},
+                      {"makespan", r.exact},
+                      {"bound", r.exact_bound},
+                      {"seconds", r.exact_s}};
       for (const auto& [p, v] : r.pol)
-        j["policies"][p] = {{"makespan", v.makespan},          {"idle_human", v.idle_h},
-                            {"idle_robot", v.idle_r},          {"both_busy_share", v.both},
-                            {"eq5_peak", v.w_peak},            {"eq5_end", v.w_end},
-                            {"time_eq5_over", v.over_eq5},     {"time_excess_over", v.over_x},
-                            {"excess_peak", v.x_peak},         {"excess_violation", v.violation},
+        j["policies"][p] = {{"makespan", v.makespan},
+                            {"idle_human", v.idle_h},
+                            {"idle_robot", v.idle_r},
+                            {"both_busy_share", v.both},
+                            {"eq5_peak", v.w_peak},
+                            {"eq5_end", v.w_end},
+                            {"time_eq5_over", v.over_eq5},
+                            {"time_excess_over", v.over_x},
+                            {"excess_peak", v.x_peak},
+                            {"excess_violation", v.violation},
                             {"first_decision_ms", v.first_decision_ms},
-                            {"mean_decision_ms", v.mean_decision_ms}, {"decisions", v.decisions}};
+                            {"mean_decision_ms", v.mean_decision_ms},
+                            {"decisions", v.decisions}};
       out.push_back(j);
     }
     std::ofstream(a.json_out) << out.dump(1) << "\n";
   }
-  std::printf("\nwhole benchmark: %.1f s wall, %.1f s CPU (goal < 600 s)\n", Seconds(t_all, Clock::now()),
+  std::printf("\nwhole benchmark: %.1f s wall, %.1f s CPU (goal < 600 s)\n",
+              Seconds(t_all, Clock::now()),
               static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC);
   return 0;
 }

@@ -58,7 +58,10 @@ int RunCapability(const AllocArgs& a) {
         for (const auto& s : c.subtasks) {
           nlohmann::json el = nlohmann::json::array();
           for (const auto& e : s.elementary)
-            el.push_back({{"kind", e.kind}, {"object", e.object}, {"target", e.target}, {"c", e.c},
+            el.push_back({{"kind", e.kind},
+                          {"object", e.object},
+                          {"target", e.target},
+                          {"c", e.c},
                           {"failed", e.failed}});
           subs.push_back({{"name", s.name}, {"c", s.c}, {"elementary", el}});
         }
@@ -166,14 +169,16 @@ int RunChart(const AllocArgs& a, const std::string& kind) {
 
 void AddAllocCommands(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<AllocArgs>();
-  auto* cap = app.add_subcommand("capability", "Print the capability table (paper 001 Table III) of a task");
+  auto* cap = app.add_subcommand("capability",
+                                 "Print the capability table (paper 001 Table III) of a task");
   cap->add_option("task", args->task, "task id, e.g. T26; all tasks' C when omitted");
   cap->add_option("--config", args->config, "config directory")->capture_default_str();
   cap->add_option("--cell", args->cell, "cell name")->capture_default_str();
   cap->add_flag("--json", args->json, "JSON output");
   cap->callback([args, exit_code] { *exit_code = RunCapability(*args); });
 
-  auto* al = app.add_subcommand("allocate", "Decide one allocation request JSON (docs/allocation.md)");
+  auto* al =
+      app.add_subcommand("allocate", "Decide one allocation request JSON (docs/allocation.md)");
   al->add_option("file", args->file, "request file, or - for stdin")->required();
   al->add_flag("--json", args->json, "compact output");
   al->callback([args, exit_code] { *exit_code = RunAllocate(*args); });
@@ -189,7 +194,8 @@ void AddAllocCommands(CLI::App& app, int* exit_code) {
     c->add_option("--policy", args->policy, "greedy | sequential | planned")->capture_default_str();
     c->add_option("--limit", args->limit, "workload limit E_L")->capture_default_str();
     c->add_option("--seed", args->seed, "simulation seed")->capture_default_str();
-    c->add_option("--noise", args->noise, "duration noise (0 = expected durations)")->capture_default_str();
+    c->add_option("--noise", args->noise, "duration noise (0 = expected durations)")
+        ->capture_default_str();
     c->add_option("--svg", args->svg, "write the chart as SVG");
     std::string k = kind;
     c->callback([args, exit_code, k] { *exit_code = RunChart(*args, k); });

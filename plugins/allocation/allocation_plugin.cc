@@ -23,7 +23,8 @@ class Allocation final : public hrc::sdk::Plugin {
   // [thread-safe]: no member state.
   void StartAction(const hrc::sdk::Request& r) override {
     if (r.action != "allocation.allocate") {
-      host().Fail(r.id, "unknown action " + std::string(r.action) + "; offered: allocation.allocate",
+      host().Fail(r.id,
+                  "unknown action " + std::string(r.action) + "; offered: allocation.allocate",
                   host().Now());
       return;
     }

@@ -21,7 +21,8 @@ struct Captured {
 };
 
 hrc_status Propose(void*, const char*, const char*, size_t, hrc_vtime) { return HRC_E_PERMISSION; }
-hrc_status Complete(void* ctx, hrc_request_id, hrc_outcome o, const char* json, size_t len, hrc_vtime) {
+hrc_status Complete(void* ctx, hrc_request_id, hrc_outcome o, const char* json, size_t len,
+                    hrc_vtime) {
   auto* c = static_cast<Captured*>(ctx);
   ++c->completions;
   c->outcome = o;
@@ -52,12 +53,12 @@ TEST(AllocationPlugin, LoadsAndAnswersLikeTheLibrary) {
   EXPECT_EQ(d->actions[1], nullptr);
 
   Captured cap;
-  hrc_host host{sizeof(hrc_host), &cap, Propose, Complete, Log, Config, Now, IsCancelled,
-                FrameGet, FrameRelease};
+  hrc_host host{sizeof(hrc_host), &cap, Propose,     Complete, Log,
+                Config,           Now,  IsCancelled, FrameGet, FrameRelease};
   const hrc_plugin* p = d->create(&host);
   ASSERT_NE(p, nullptr);
-  Instance inst = testing::TwoAgents({testing::T("A", 2, 3), testing::T("B", 4, 2),
-                                      testing::T("C", 3, -1, {0})});
+  Instance inst = testing::TwoAgents(
+      {testing::T("A", 2, 3), testing::T("B", 4, 2), testing::T("C", 3, -1, {0})});
   for (Policy pol : {Policy::kGreedy, Policy::kSequential, Policy::kPlanned}) {
     std::string args = ToJson(testing::StartRequest(inst, pol, 3)).dump();
     cap = {};

@@ -40,8 +40,10 @@ ElementaryCapability EvaluateElementary(const Elementary& e, const AgentInfo& a,
   const Location* loc = nullptr;
   if (!e.target.empty()) {
     auto it = cell.locations.find(e.target);
-    if (it == cell.locations.end()) fail("unknown location '" + e.target + "'");
-    else loc = &it->second;
+    if (it == cell.locations.end())
+      fail("unknown location '" + e.target + "'");
+    else
+      loc = &it->second;
   }
   // Reach: where the agent's hand must go.
   bool moves = e.kind == "move_to_object" || e.kind == "move_to_target" || e.kind == "screw" ||
@@ -115,7 +117,8 @@ std::string FormatCapabilityTable(const TaskSpec& task, const Cell& cell) {
       for (const auto& c : caps) {
         const auto& ec = c.subtasks[j].elementary[k];
         er.push_back(std::to_string(ec.c));
-        if (!ec.c) notes.push_back(c.agent + ", c" + jn + "," + std::to_string(k + 1) + ": " + ec.failed);
+        if (!ec.c)
+          notes.push_back(c.agent + ", c" + jn + "," + std::to_string(k + 1) + ": " + ec.failed);
       }
       rows.push_back(er);
     }

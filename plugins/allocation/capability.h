@@ -14,8 +14,8 @@ namespace hrc::alloc {
 
 struct ElementaryCapability {
   std::string kind, object, target;
-  int c = 0;            // c_{j,k}
-  std::string failed;   // first failing check, e.g. "reach: 948 mm > 855 mm"; empty when c=1
+  int c = 0;           // c_{j,k}
+  std::string failed;  // first failing check, e.g. "reach: 948 mm > 855 mm"; empty when c=1
 };
 
 struct SubtaskCapability {

@@ -44,8 +44,9 @@ Cell TableIIICell() {
   t.name = "Pick and place object";
   Requirements rp;
   rp.precision_mm = 1.0;
-  t.subtasks = {{"pick", {{"move_to_object", "part", "", {}}, {"grasp", "part", "", {}}}},
-                {"place", {{"move_to_target", "part", "fixture", rp}, {"release", "part", "", {}}}}};
+  t.subtasks = {
+      {"pick", {{"move_to_object", "part", "", {}}, {"grasp", "part", "", {}}}},
+      {"place", {{"move_to_target", "part", "fixture", rp}, {"release", "part", "", {}}}}};
   c.tasks = {t};
   return c;
 }
@@ -132,15 +133,17 @@ TEST(Capability, BadConfigIsAnErrorNotACrash) {
   EXPECT_NE(r.status().message().find("kind"), std::string::npos);
   auto y = ParseCell("x", {}, "objects: [", "version: 1\n");
   EXPECT_FALSE(y.ok());
-  auto cyc = ParseCell("x", {}, "objects:\n  - {id: o, weight_kg: 1, position_mm: [0,0,0], "
-                       "dimension_mm: [1,1,1], grasp_types: [hand], grasping_status: 0}\n",
-                       "version: 1\ntasks:\n"
-                       "- {id: A, name: a, branch: s, after: [B], human_only: false, instruction: i,"
-                       " duration_s: {human: 1, robot: null}, ergonomics: {trunk: 0},"
-                       " subtasks: [{name: pick, elementary: [{kind: grasp, object: o}]}]}\n"
-                       "- {id: B, name: b, branch: s, after: [A], human_only: false, instruction: i,"
-                       " duration_s: {human: 1, robot: null}, ergonomics: {trunk: 0},"
-                       " subtasks: [{name: pick, elementary: [{kind: grasp, object: o}]}]}\n");
+  auto cyc =
+      ParseCell("x", {},
+                "objects:\n  - {id: o, weight_kg: 1, position_mm: [0,0,0], "
+                "dimension_mm: [1,1,1], grasp_types: [hand], grasping_status: 0}\n",
+                "version: 1\ntasks:\n"
+                "- {id: A, name: a, branch: s, after: [B], human_only: false, instruction: i,"
+                " duration_s: {human: 1, robot: null}, ergonomics: {trunk: 0},"
+                " subtasks: [{name: pick, elementary: [{kind: grasp, object: o}]}]}\n"
+                "- {id: B, name: b, branch: s, after: [A], human_only: false, instruction: i,"
+                " duration_s: {human: 1, robot: null}, ergonomics: {trunk: 0},"
+                " subtasks: [{name: pick, elementary: [{kind: grasp, object: o}]}]}\n");
   ASSERT_FALSE(cyc.ok());
   EXPECT_NE(cyc.status().message().find("cycle"), std::string::npos);
 }

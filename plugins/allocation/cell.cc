@@ -104,15 +104,24 @@ Requirements ParseRequires(const YAML::Node& n, const std::string& where) {
   for (auto it = n.begin(); it != n.end(); ++it) {
     std::string k = it->first.as<std::string>();
     std::string w = where + "." + k;
-    if (k == "payload_kg") r.payload_kg = Num(it->second, w);
-    else if (k == "precision_mm") r.precision_mm = Num(it->second, w);
-    else if (k == "reach_mm") r.reach_mm = Num(it->second, w);
-    else if (k == "force_n") r.force_n = Num(it->second, w);
-    else if (k == "gripping_force_n") r.gripping_force_n = Num(it->second, w);
-    else if (k == "gripper") r.gripper = Str(it->second, w);
-    else if (k == "tool") r.tool = Str(it->second, w);
-    else Fail(w, "unknown requirement (payload_kg, precision_mm, reach_mm, force_n, "
-                 "gripping_force_n, gripper, tool)");
+    if (k == "payload_kg")
+      r.payload_kg = Num(it->second, w);
+    else if (k == "precision_mm")
+      r.precision_mm = Num(it->second, w);
+    else if (k == "reach_mm")
+      r.reach_mm = Num(it->second, w);
+    else if (k == "force_n")
+      r.force_n = Num(it->second, w);
+    else if (k == "gripping_force_n")
+      r.gripping_force_n = Num(it->second, w);
+    else if (k == "gripper")
+      r.gripper = Str(it->second, w);
+    else if (k == "tool")
+      r.tool = Str(it->second, w);
+    else
+      Fail(w,
+           "unknown requirement (payload_kg, precision_mm, reach_mm, force_n, "
+           "gripping_force_n, gripper, tool)");
   }
   return r;
 }
@@ -247,10 +256,11 @@ Cell ParseAll(const std::string& cell_name, const std::vector<std::string>& agen
         Elementary e;
         e.kind = Str(Need(el[k], "kind", we), we + ".kind");
         static const std::set<std::string> kKinds = {"move_to_object", "grasp", "move_to_target",
-                                                     "release", "screw", "connect"};
+                                                     "release",        "screw", "connect"};
         if (!kKinds.count(e.kind)) Fail(we + ".kind", "unknown kind '" + e.kind + "'");
         e.object = Str(Need(el[k], "object", we), we + ".object");
-        if (!cell.objects.count(e.object)) Fail(we + ".object", "unknown object '" + e.object + "'");
+        if (!cell.objects.count(e.object))
+          Fail(we + ".object", "unknown object '" + e.object + "'");
         if (YAML::Node tg = el[k]["target"]) {
           e.target = Str(tg, we + ".target");
           if (!cell.locations.count(e.target))
@@ -270,7 +280,8 @@ Cell ParseAll(const std::string& cell_name, const std::vector<std::string>& agen
     if (erg.IsScalar()) {
       s.ergonomics_profile = erg.as<std::string>();
       auto it = profiles.find(s.ergonomics_profile);
-      if (it == profiles.end()) Fail(w + ".ergonomics", "unknown profile '" + s.ergonomics_profile + "'");
+      if (it == profiles.end())
+        Fail(w + ".ergonomics", "unknown profile '" + s.ergonomics_profile + "'");
       s.posture = it->second;
     } else {
       s.posture = ParseAngles(erg, w + ".ergonomics");

@@ -95,7 +95,7 @@ struct Cell {
   std::vector<AgentInfo> agents;  // in file order: human first, then robot
   std::map<std::string, ObjectInfo> objects;
   std::map<std::string, Location> locations;
-  std::vector<TaskSpec> tasks;    // in file order (T1..T28)
+  std::vector<TaskSpec> tasks;  // in file order (T1..T28)
   WorkloadModel workload;
 
   const AgentInfo* FindAgent(const std::string& id) const;

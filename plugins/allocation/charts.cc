@@ -18,11 +18,16 @@ std::string F(double v) {
 std::string Esc(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else if (c == '"')
+      o += "&quot;";
+    else
+      o += c;
   }
   return o;
 }
@@ -53,8 +58,8 @@ std::string GanttSvg(const std::vector<std::string>& agents, const std::vector<G
   for (double t = 0; t <= tmax + 1e-9; t += step) {
     s += "<line x1=\"" + F(X(t)) + "\" y1=\"" + F(top) + "\" x2=\"" + F(X(t)) + "\" y2=\"" +
          F(axis_y) + "\" stroke=\"#ddd\"/>\n";
-    s += "<text x=\"" + F(X(t)) + "\" y=\"" + F(axis_y + 15) + "\" text-anchor=\"middle\">" +
-         F(t) + "</text>\n";
+    s += "<text x=\"" + F(X(t)) + "\" y=\"" + F(axis_y + 15) + "\" text-anchor=\"middle\">" + F(t) +
+         "</text>\n";
   }
   s += "<text x=\"" + F(left + plot_w / 2) + "\" y=\"" + F(axis_y + 32) +
        "\" text-anchor=\"middle\">time [s]</text>\n";
@@ -119,14 +124,16 @@ std::string WorkloadSvg(const std::vector<WorkloadPoint>& curve, double limit,
   s += "<polyline fill=\"none\" stroke=\"#bbb\" points=\"" + pe + "\"/>\n";
   s += "<polyline fill=\"none\" stroke=\"#4e79a7\" stroke-width=\"2\" points=\"" + pw + "\"/>\n";
   if (show_excess)
-    s += "<polyline fill=\"none\" stroke=\"#59a14f\" stroke-dasharray=\"4 3\" points=\"" + px + "\"/>\n";
-  s += "<line x1=\"" + F(left) + "\" y1=\"" + F(Y(limit)) + "\" x2=\"" + F(left + plot_w) + "\" y2=\"" +
-       F(Y(limit)) + "\" stroke=\"#e15759\" stroke-dasharray=\"6 4\"/>\n";
+    s += "<polyline fill=\"none\" stroke=\"#59a14f\" stroke-dasharray=\"4 3\" points=\"" + px +
+         "\"/>\n";
+  s += "<line x1=\"" + F(left) + "\" y1=\"" + F(Y(limit)) + "\" x2=\"" + F(left + plot_w) +
+       "\" y2=\"" + F(Y(limit)) + "\" stroke=\"#e15759\" stroke-dasharray=\"6 4\"/>\n";
   s += "<text x=\"" + F(left + plot_w - 4) + "\" y=\"" + F(Y(limit) - 4) +
        "\" text-anchor=\"end\" fill=\"#e15759\">limit E_L = " + F(limit) + "</text>\n";
   s += "<text x=\"" + F(left + 6) + "\" y=\"" + F(top + 14) +
        "\" fill=\"#4e79a7\">running mean of E = W(t) + E_L (Eq. 5)</text>\n";
-  s += "<text x=\"" + F(left + 6) + "\" y=\"" + F(top + 28) + "\" fill=\"#999\">E(t) (Eq. 4)</text>\n";
+  s += "<text x=\"" + F(left + 6) + "\" y=\"" + F(top + 28) +
+       "\" fill=\"#999\">E(t) (Eq. 4)</text>\n";
   if (show_excess)
     s += "<text x=\"" + F(left + 6) + "\" y=\"" + F(top + 42) +
          "\" fill=\"#59a14f\">excess X(t)</text>\n";

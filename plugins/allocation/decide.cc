@@ -16,9 +16,12 @@ using nlohmann::json;
 
 const char* PolicyName(Policy p) {
   switch (p) {
-    case Policy::kGreedy: return "greedy";
-    case Policy::kSequential: return "sequential";
-    case Policy::kPlanned: return "planned";
+    case Policy::kGreedy:
+      return "greedy";
+    case Policy::kSequential:
+      return "sequential";
+    case Policy::kPlanned:
+      return "planned";
   }
   return "?";
 }
@@ -34,9 +37,12 @@ namespace {
 
 const char* StatusName(TaskStatus s) {
   switch (s) {
-    case TaskStatus::kReady: return "ready";
-    case TaskStatus::kBlocked: return "blocked";
-    case TaskStatus::kRunning: return "running";
+    case TaskStatus::kReady:
+      return "ready";
+    case TaskStatus::kBlocked:
+      return "blocked";
+    case TaskStatus::kRunning:
+      return "running";
   }
   return "?";
 }
@@ -76,11 +82,11 @@ Result<std::vector<std::string>> StrList(const json& j, const char* key, const s
   return out;
 }
 
-#define HRC_ASSIGN(lhs, expr)            \
-  do {                                   \
-    auto hrc_r_ = (expr);                \
+#define HRC_ASSIGN(lhs, expr)                 \
+  do {                                        \
+    auto hrc_r_ = (expr);                     \
     if (!hrc_r_.ok()) return hrc_r_.status(); \
-    lhs = std::move(*hrc_r_);            \
+    lhs = std::move(*hrc_r_);                 \
   } while (0)
 
 json PlanJson(const Plan& p) { return {{"order", p.order}, {"agent", p.agent}}; }
@@ -109,7 +115,8 @@ Result<Request> RequestFromJson(const json& j) {
   HRC_ASSIGN(r.now_s, Num(j, "now_s", "request", 0, true));
   if (r.now_s < 0) return Bad("now_s must be >= 0");
   if (j.contains("seed")) {
-    if (!j["seed"].is_number_unsigned() && !(j["seed"].is_number_integer() && j["seed"].get<int64_t>() >= 0))
+    if (!j["seed"].is_number_unsigned() &&
+        !(j["seed"].is_number_integer() && j["seed"].get<int64_t>() >= 0))
       return Bad("seed: expected a non-negative integer");
     r.seed = j["seed"].get<uint64_t>();
   }
@@ -133,7 +140,8 @@ Result<Request> RequestFromJson(const json& j) {
     HRC_ASSIGN(ra.free_at_s, Num(a, "free_at_s", w, r.now_s));
     if (ra.available != ra.running_task.empty())
       return Bad(w + ": an agent is available exactly when it has no running_task");
-    if (!agent_idx.emplace(ra.id, static_cast<int>(i)).second) return Bad(w + ": duplicate id " + ra.id);
+    if (!agent_idx.emplace(ra.id, static_cast<int>(i)).second)
+      return Bad(w + ": duplicate id " + ra.id);
     r.agents.push_back(std::move(ra));
   }
   int humans = 0;
@@ -152,10 +160,14 @@ Result<Request> RequestFromJson(const json& j) {
     HRC_ASSIGN(rt.after, StrList(t, "after", w));
     std::string st;
     HRC_ASSIGN(st, Str(t, "status", w));
-    if (st == "ready") rt.status = TaskStatus::kReady;
-    else if (st == "blocked") rt.status = TaskStatus::kBlocked;
-    else if (st == "running") rt.status = TaskStatus::kRunning;
-    else return Bad(w + ".status: expected ready, blocked or running");
+    if (st == "ready")
+      rt.status = TaskStatus::kReady;
+    else if (st == "blocked")
+      rt.status = TaskStatus::kBlocked;
+    else if (st == "running")
+      rt.status = TaskStatus::kRunning;
+    else
+      return Bad(w + ".status: expected ready, blocked or running");
     HRC_ASSIGN(rt.agent, Str(t, "agent", w, false));
     if (!t.contains("duration_s") || !t["duration_s"].is_object())
       return Bad(w + ".duration_s: expected a map agent id -> seconds or null");
@@ -184,7 +196,8 @@ Result<Request> RequestFromJson(const json& j) {
   }
   for (const auto& t : r.tasks) {
     for (const auto& p : t.after)
-      if (!ids.count(p)) return Bad("tasks." + t.id + ".after: '" + p + "' is not an unfinished task");
+      if (!ids.count(p))
+        return Bad("tasks." + t.id + ".after: '" + p + "' is not an unfinished task");
     if (t.status == TaskStatus::kRunning) {
       auto it = agent_idx.find(t.agent);
       if (it == agent_idx.end() || r.agents[it->second].running_task != t.id)
@@ -195,8 +208,11 @@ Result<Request> RequestFromJson(const json& j) {
   for (const auto& a : r.agents)
     if (!a.available) {
       bool found = false;
-      for (const auto& t : r.tasks) found = found || (t.id == a.running_task && t.status == TaskStatus::kRunning);
-      if (!found) return Bad("agents." + a.id + ": running_task " + a.running_task + " is not a running task");
+      for (const auto& t : r.tasks)
+        found = found || (t.id == a.running_task && t.status == TaskStatus::kRunning);
+      if (!found)
+        return Bad("agents." + a.id + ": running_task " + a.running_task +
+                   " is not a running task");
     }
   if (j.contains("workload")) {
     const json& w = j["workload"];
@@ -220,17 +236,18 @@ Result<Request> RequestFromJson(const json& j) {
     HRC_ASSIGN(s.time_over_eq5_s, Num(w, "time_over_eq5_s", "workload_state", 0));
     HRC_ASSIGN(s.time_over_excess_s, Num(w, "time_over_excess_s", "workload_state", 0));
     HRC_ASSIGN(s.excess_violation, Num(w, "excess_violation", "workload_state", 0));
-    if (s.elapsed_s < 0 || s.excess < 0) return Bad("workload_state: elapsed_s and excess must be >= 0");
+    if (s.elapsed_s < 0 || s.excess < 0)
+      return Bad("workload_state: elapsed_s and excess must be >= 0");
   }
   if (j.contains("budget")) {
     const json& b = j["budget"];
     if (!b.is_object()) return Bad("budget: expected an object");
-    for (auto [key, field, lo, hi] :
-         {std::tuple{"iterations", &r.budget.iterations, 0, 10'000'000},
-          std::tuple{"kick_after", &r.budget.kick_after, 1, 10'000'000},
-          std::tuple{"kick_size", &r.budget.kick_size, 0, 1000}}) {
+    for (auto [key, field, lo, hi] : {std::tuple{"iterations", &r.budget.iterations, 0, 10'000'000},
+                                      std::tuple{"kick_after", &r.budget.kick_after, 1, 10'000'000},
+                                      std::tuple{"kick_size", &r.budget.kick_size, 0, 1000}}) {
       if (!b.contains(key)) continue;
-      if (!b[key].is_number_integer()) return Bad(std::string("budget.") + key + ": expected an integer");
+      if (!b[key].is_number_integer())
+        return Bad(std::string("budget.") + key + ": expected an integer");
       int64_t v = b[key].get<int64_t>();
       if (v < lo || v > hi)
         return Bad(std::string("budget.") + key + ": out of range [" + std::to_string(lo) + ", " +
@@ -254,25 +271,38 @@ json ToJson(const Request& r) {
   j["seed"] = r.seed;
   j["agents"] = json::array();
   for (const auto& a : r.agents)
-    j["agents"].push_back({{"id", a.id}, {"kind", AgentKindName(a.kind)}, {"available", a.available},
-                           {"running_task", a.running_task}, {"free_at_s", a.free_at_s}});
+    j["agents"].push_back({{"id", a.id},
+                           {"kind", AgentKindName(a.kind)},
+                           {"available", a.available},
+                           {"running_task", a.running_task},
+                           {"free_at_s", a.free_at_s}});
   j["tasks"] = json::array();
   for (const auto& t : r.tasks) {
     json d = json::object();
     for (std::size_t a = 0; a < r.agents.size(); ++a)
       d[r.agents[a].id] = t.duration[a] ? json(*t.duration[a]) : json(nullptr);
-    j["tasks"].push_back({{"id", t.id}, {"after", t.after}, {"status", StatusName(t.status)},
-                          {"agent", t.agent}, {"duration_s", d}, {"energy", t.energy}});
+    j["tasks"].push_back({{"id", t.id},
+                          {"after", t.after},
+                          {"status", StatusName(t.status)},
+                          {"agent", t.agent},
+                          {"duration_s", d},
+                          {"energy", t.energy}});
   }
-  j["workload"] = {{"limit", r.workload.limit}, {"recovery_rate", r.workload.recovery_rate},
-                   {"excess_cap", r.workload.excess_cap}, {"rest_energy", r.workload.rest_energy}};
+  j["workload"] = {{"limit", r.workload.limit},
+                   {"recovery_rate", r.workload.recovery_rate},
+                   {"excess_cap", r.workload.excess_cap},
+                   {"rest_energy", r.workload.rest_energy}};
   const auto& s = r.workload_state;
-  j["workload_state"] = {{"elapsed_s", s.elapsed_s},           {"eq5_integral", s.eq5_integral},
-                         {"excess", s.excess},                 {"peak_excess", s.peak_excess},
-                         {"eq5_peak", s.eq5_peak},             {"time_over_eq5_s", s.time_over_eq5_s},
+  j["workload_state"] = {{"elapsed_s", s.elapsed_s},
+                         {"eq5_integral", s.eq5_integral},
+                         {"excess", s.excess},
+                         {"peak_excess", s.peak_excess},
+                         {"eq5_peak", s.eq5_peak},
+                         {"time_over_eq5_s", s.time_over_eq5_s},
                          {"time_over_excess_s", s.time_over_excess_s},
                          {"excess_violation", s.excess_violation}};
-  j["budget"] = {{"iterations", r.budget.iterations}, {"kick_after", r.budget.kick_after},
+  j["budget"] = {{"iterations", r.budget.iterations},
+                 {"kick_after", r.budget.kick_after},
                  {"kick_size", r.budget.kick_size}};
   if (r.incumbent) j["incumbent"] = PlanJson(*r.incumbent);
   return j;
@@ -377,9 +407,9 @@ Built Build(const Request& r) {
 json WorkloadReason(const Request& r, WorkloadVariant v) {
   const auto& s = r.workload_state;
   bool over = v == WorkloadVariant::kEq5 ? OverLimitEq5(s) : OverLimitExcess(s, r.workload);
-  return {{"variant", WorkloadVariantName(v)}, {"W", Eq5(s)},         {"limit", r.workload.limit},
-          {"excess", s.excess},                {"excess_cap", r.workload.excess_cap},
-          {"over", over}};
+  return {{"variant", WorkloadVariantName(v)},   {"W", Eq5(s)},
+          {"limit", r.workload.limit},           {"excess", s.excess},
+          {"excess_cap", r.workload.excess_cap}, {"over", over}};
 }
 
 json Durations(const Request& r, const RequestTask& t) {
@@ -419,17 +449,19 @@ Decision DecideGreedy(const Request& r) {
   json why = json::array();
   auto picks = GreedyRule(ready, avail, b.p.dur, b.p.human, OverLimitEq5(r.workload_state), &why);
   Decision d;
-  for (const auto& pk : picks) d.starts.push_back({r.tasks[b.rem[pk.task]].id, r.agents[pk.agent].id});
+  for (const auto& pk : picks)
+    d.starts.push_back({r.tasks[b.rem[pk.task]].id, r.agents[pk.agent].id});
   json tasks = json::array();
   for (const auto& w : why) {
     const RequestTask& t = r.tasks[b.rem[w["task"].get<int>()]];
     int ag = w["agent"].get<int>();
-    tasks.push_back({{"task", t.id},
-                     {"capable", Capable(r, t)},
-                     {"capable_available", AgentNames(r, w["capable_available"].get<std::vector<int>>())},
-                     {"durations", Durations(r, t)},
-                     {"rule", w["rule"]},
-                     {"agent", ag >= 0 ? json(r.agents[ag].id) : json(nullptr)}});
+    tasks.push_back(
+        {{"task", t.id},
+         {"capable", Capable(r, t)},
+         {"capable_available", AgentNames(r, w["capable_available"].get<std::vector<int>>())},
+         {"durations", Durations(r, t)},
+         {"rule", w["rule"]},
+         {"agent", ag >= 0 ? json(r.agents[ag].id) : json(nullptr)}});
   }
   d.reason = {{"policy", "greedy"},
               {"available", Available(r)},
@@ -451,16 +483,21 @@ Decision DecideSequential(const Request& r) {
       if (t.status != TaskStatus::kReady) continue;
       int best = -1;
       for (std::size_t a = 0; a < r.agents.size(); ++a)
-        if (t.duration[a] && (best < 0 || *t.duration[a] < *t.duration[best])) best = static_cast<int>(a);
+        if (t.duration[a] && (best < 0 || *t.duration[a] < *t.duration[best]))
+          best = static_cast<int>(a);
       d.starts.push_back({t.id, r.agents[best].id});
       rule = "lowest expected duration";
-      tasks.push_back({{"task", t.id}, {"capable", Capable(r, t)}, {"durations", Durations(r, t)},
-                       {"rule", rule}, {"agent", r.agents[best].id}});
+      tasks.push_back({{"task", t.id},
+                       {"capable", Capable(r, t)},
+                       {"durations", Durations(r, t)},
+                       {"rule", rule},
+                       {"agent", r.agents[best].id}});
       break;
     }
     if (d.starts.empty()) rule = "no ready task";
   }
-  d.reason = {{"policy", "sequential"}, {"available", Available(r)}, {"rule", rule}, {"tasks", tasks}};
+  d.reason = {
+      {"policy", "sequential"}, {"available", Available(r)}, {"rule", rule}, {"tasks", tasks}};
   return d;
 }
 
@@ -525,8 +562,11 @@ Decision DecidePlanned(const Request& r) {
     d.starts.push_back({t.id, r.agents[a].id});
     started.insert(i);
     json alt = json::object();
-    tasks.push_back({{"task", t.id}, {"capable", Capable(r, t)}, {"durations", Durations(r, t)},
-                     {"agent", r.agents[a].id}, {"planned_finish_s", best_s.finish[i]},
+    tasks.push_back({{"task", t.id},
+                     {"capable", Capable(r, t)},
+                     {"durations", Durations(r, t)},
+                     {"agent", r.agents[a].id},
+                     {"planned_finish_s", best_s.finish[i]},
                      {"rule", "planned start now"}});
   }
   Plan plan;
@@ -553,9 +593,12 @@ Decision DecidePlanned(const Request& r) {
 
 Result<Decision> Decide(const Request& r) {
   switch (r.policy) {
-    case Policy::kGreedy: return DecideGreedy(r);
-    case Policy::kSequential: return DecideSequential(r);
-    case Policy::kPlanned: return DecidePlanned(r);
+    case Policy::kGreedy:
+      return DecideGreedy(r);
+    case Policy::kSequential:
+      return DecideSequential(r);
+    case Policy::kPlanned:
+      return DecidePlanned(r);
   }
   return Internal("allocation: unknown policy");
 }

@@ -12,12 +12,11 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/status.hpp"
 #include "plugins/allocation/cell.h"
@@ -81,9 +80,9 @@ struct Start {
 };
 
 struct Decision {
-  std::vector<Start> starts;  // empty = wait
-  nlohmann::json reason;      // docs/allocation.md, "Reason record"
-  std::optional<Plan> plan;   // planned policy only
+  std::vector<Start> starts;        // empty = wait
+  nlohmann::json reason;            // docs/allocation.md, "Reason record"
+  std::optional<Plan> plan;         // planned policy only
   double predicted_makespan_s = 0;  // planned: of the plan; others: 0
 };
 

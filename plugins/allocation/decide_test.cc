@@ -32,7 +32,8 @@ TEST(Greedy, HandCheckedScheduleExactly) {
   struct Want {
     const char *task, *agent;
     double s, e;
-  } want[] = {{"A", "human", 0, 2}, {"B", "robot", 0, 2}, {"C", "human", 2, 5}, {"D", "robot", 2, 8}};
+  } want[] = {
+      {"A", "human", 0, 2}, {"B", "robot", 0, 2}, {"C", "human", 2, 5}, {"D", "robot", 2, 8}};
   for (int i = 0; i < 4; ++i) {
     EXPECT_EQ(r->bars[i].task, want[i].task);
     EXPECT_EQ(r->bars[i].agent, want[i].agent) << want[i].task;

@@ -21,7 +21,8 @@ Result<DurationModel> Update(const DurationModel& m, const std::string& task,
                              const std::string& agent, double observed_s) {
   auto b = m.base.find({task, agent});
   if (b == m.base.end())
-    return InvalidArgument("duration update: no expected duration for task " + task + " on " + agent);
+    return InvalidArgument("duration update: no expected duration for task " + task + " on " +
+                           agent);
   if (!std::isfinite(observed_s) || observed_s <= 0)
     return InvalidArgument("duration update: observed duration must be positive and finite");
   DurationModel n = m;
@@ -38,11 +39,13 @@ nlohmann::json ToJson(const DurationModel& m) {
   j["factor_rate"] = m.factor_rate;
   j["prior_weight"] = m.prior_weight;
   j["base"] = nlohmann::json::array();
-  for (const auto& [k, v] : m.base) j["base"].push_back({{"task", k.first}, {"agent", k.second}, {"s", v}});
+  for (const auto& [k, v] : m.base)
+    j["base"].push_back({{"task", k.first}, {"agent", k.second}, {"s", v}});
   j["factor"] = m.factor;
   j["observed"] = nlohmann::json::array();
   for (const auto& [k, v] : m.observed)
-    j["observed"].push_back({{"task", k.first}, {"agent", k.second}, {"n", v.first}, {"mean_s", v.second}});
+    j["observed"].push_back(
+        {{"task", k.first}, {"agent", k.second}, {"n", v.first}, {"mean_s", v.second}});
   return j;
 }
 
@@ -51,11 +54,13 @@ Result<DurationModel> DurationModelFromJson(const nlohmann::json& j) {
     DurationModel m;
     m.factor_rate = j.at("factor_rate").get<double>();
     m.prior_weight = j.at("prior_weight").get<double>();
-    for (const auto& b : j.at("base")) m.base[{b.at("task"), b.at("agent")}] = b.at("s").get<double>();
+    for (const auto& b : j.at("base"))
+      m.base[{b.at("task"), b.at("agent")}] = b.at("s").get<double>();
     for (auto it = j.at("factor").begin(); it != j.at("factor").end(); ++it)
       m.factor[it.key()] = it.value().get<double>();
     for (const auto& o : j.at("observed"))
-      m.observed[{o.at("task"), o.at("agent")}] = {o.at("n").get<int>(), o.at("mean_s").get<double>()};
+      m.observed[{o.at("task"), o.at("agent")}] = {o.at("n").get<int>(),
+                                                   o.at("mean_s").get<double>()};
     return m;
   } catch (const nlohmann::json::exception& e) {
     return InvalidArgument(std::string("duration model JSON: ") + e.what());

@@ -61,8 +61,10 @@ struct Searcher {
       double lp;
       for (int i = 0; i < p.n; ++i) {
         if (done[i]) continue;
-        if (p.dur[i][1] < 0) l0 += p.dur[i][0];
-        else if (p.dur[i][0] < 0) l1 += p.dur[i][1];
+        if (p.dur[i][1] < 0)
+          l0 += p.dur[i][0];
+        else if (p.dur[i][0] < 0)
+          l1 += p.dur[i][1];
       }
       for (int i : ratio_order)
         if (!done[i]) l1 += p.dur[i][1];

@@ -21,10 +21,10 @@ struct ExactOptions {
 };
 
 struct ExactResult {
-  bool optimal = false;     // search completed
-  bool feasible = false;    // a schedule was found
-  double makespan = 0;      // best found
-  double bound = 0;         // proven lower bound (== makespan when optimal)
+  bool optimal = false;   // search completed
+  bool feasible = false;  // a schedule was found
+  double makespan = 0;    // best found
+  double bound = 0;       // proven lower bound (== makespan when optimal)
   int64_t nodes = 0;
   Schedule schedule;
 };

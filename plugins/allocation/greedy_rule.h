@@ -11,10 +11,9 @@
 // capable for it, it gets a task.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace hrc::alloc {
 

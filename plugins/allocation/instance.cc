@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <cstdio>
+#include <map>
 #include <queue>
 
 #include "plugins/allocation/capability.h"
@@ -81,7 +81,8 @@ json ToJson(const Instance& inst) {
   j["version"] = 1;
   j["name"] = inst.name;
   j["agents"] = json::array();
-  for (const auto& a : inst.agents) j["agents"].push_back({{"id", a.id}, {"kind", AgentKindName(a.kind)}});
+  for (const auto& a : inst.agents)
+    j["agents"].push_back({{"id", a.id}, {"kind", AgentKindName(a.kind)}});
   j["workload"] = {{"limit", inst.workload.limit},
                    {"recovery_rate", inst.workload.recovery_rate},
                    {"excess_cap", inst.workload.excess_cap},
@@ -127,8 +128,10 @@ Result<Instance> InstanceFromJson(const json& j) {
       return InvalidArgument("instance: agents[]: need a string 'id'");
     std::string kind = a.value("kind", std::string("robot"));
     if (kind != "human" && kind != "robot")
-      return InvalidArgument("instance: agent " + a["id"].get<std::string>() + ": kind human|robot");
-    inst.agents.push_back({a["id"].get<std::string>(), kind == "human" ? AgentKind::kHuman : AgentKind::kRobot});
+      return InvalidArgument("instance: agent " + a["id"].get<std::string>() +
+                             ": kind human|robot");
+    inst.agents.push_back(
+        {a["id"].get<std::string>(), kind == "human" ? AgentKind::kHuman : AgentKind::kRobot});
   }
   if (j.contains("workload")) {
     const json& w = j["workload"];
@@ -156,9 +159,12 @@ Result<Instance> InstanceFromJson(const json& j) {
       return InvalidArgument(w + ": 'duration_s' must map agent id -> seconds or null");
     for (const auto& a : inst.agents) {
       const json& d = t["duration_s"].contains(a.id) ? t["duration_s"][a.id] : json(nullptr);
-      if (d.is_null()) it.duration.push_back(std::nullopt);
-      else if (d.is_number()) it.duration.push_back(d.get<double>());
-      else return InvalidArgument(w + ": duration_s." + a.id + " must be a number or null");
+      if (d.is_null())
+        it.duration.push_back(std::nullopt);
+      else if (d.is_number())
+        it.duration.push_back(d.get<double>());
+      else
+        return InvalidArgument(w + ": duration_s." + a.id + " must be a number or null");
     }
     auto e = GetNum(t, "energy", w, 0.0, false);
     if (!e.ok()) return e.status();
@@ -168,7 +174,8 @@ Result<Instance> InstanceFromJson(const json& j) {
   for (std::size_t i = 0; i < j["tasks"].size(); ++i) {
     const json& t = j["tasks"][i];
     if (!t.contains("after")) continue;
-    if (!t["after"].is_array()) return InvalidArgument("instance: " + inst.tasks[i].id + ".after must be a list");
+    if (!t["after"].is_array())
+      return InvalidArgument("instance: " + inst.tasks[i].id + ".after must be a list");
     for (const auto& p : t["after"]) {
       if (!p.is_string() || !idx.count(p.get<std::string>()))
         return InvalidArgument("instance: " + inst.tasks[i].id + ".after names an unknown task");
@@ -191,7 +198,8 @@ Result<Instance> InstanceFromCell(const Cell& cell, const WorkloadParams& wp) {
     it.id = t.id;
     for (const auto& p : t.after) it.preds.push_back(idx.at(p));
     for (const auto& a : cell.agents) {
-      std::optional<double> d = a.kind == AgentKind::kHuman ? t.duration_human_s : t.duration_robot_s;
+      std::optional<double> d =
+          a.kind == AgentKind::kHuman ? t.duration_human_s : t.duration_robot_s;
       if (d && EvaluateTask(t, a, cell).C == 0) d.reset();
       it.duration.push_back(d);
     }
@@ -257,16 +265,18 @@ double LowerBound(const Instance& inst) {
     };
     std::vector<Flex> flex;
     for (const auto& t : inst.tasks) {
-      if (t.duration[0] && t.duration[1]) flex.push_back({*t.duration[0], *t.duration[1]});
-      else if (t.duration[0]) fixed[0] += *t.duration[0];
-      else fixed[1] += *t.duration[1];
+      if (t.duration[0] && t.duration[1])
+        flex.push_back({*t.duration[0], *t.duration[1]});
+      else if (t.duration[0])
+        fixed[0] += *t.duration[0];
+      else
+        fixed[1] += *t.duration[1];
     }
     // min T s.t. fixed0 + sum x_i a_i <= T, fixed1 + sum (1-x_i) b_i <= T, x in [0,1].
     // Give agent 0 the tasks with the smallest a/b first; T(k) along the sorted prefix is
     // the max of two monotone sequences; the LP optimum is at their crossing.
-    std::sort(flex.begin(), flex.end(), [](const Flex& x, const Flex& y) {
-      return x.a * y.b < y.a * x.b;
-    });
+    std::sort(flex.begin(), flex.end(),
+              [](const Flex& x, const Flex& y) { return x.a * y.b < y.a * x.b; });
     double load0 = fixed[0], load1 = fixed[1];
     for (const auto& f : flex) load1 += f.b;
     lp = std::max(load0, load1);

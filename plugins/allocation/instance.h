@@ -8,11 +8,10 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/status.hpp"
 #include "plugins/allocation/cell.h"
@@ -55,8 +54,8 @@ Result<Instance> InstanceFromCell(const Cell& cell, const WorkloadParams& wp);
 // The seeded generator of the benchmark (docs/allocation.md, "Generator").
 struct GeneratorParams {
   int tasks = 20;
-  double density = 0.2;            // probability of an arc i -> j for i < j, within a window
-  double robot_slowdown = 1.5;     // robot duration = slowdown * human duration * noise
+  double density = 0.2;         // probability of an arc i -> j for i < j, within a window
+  double robot_slowdown = 1.5;  // robot duration = slowdown * human duration * noise
   double robot_incapable_share = 0.2;
   uint64_t seed = 1;
   WorkloadParams workload;

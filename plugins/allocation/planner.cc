@@ -37,8 +37,10 @@ struct ExcessTrack {
     const double rate = wp.recovery_rate * (wp.rest_energy - wp.limit);
     const double g0 = x - wp.excess_cap;
     if (g0 <= 0) return;
-    if (rate < 0) viol += g0 * g0 / (2 * -rate);
-    else viol += 1e6 * g0;  // no recovery at rest: an unbounded excess, penalise heavily
+    if (rate < 0)
+      viol += g0 * g0 / (2 * -rate);
+    else
+      viol += 1e6 * g0;  // no recovery at rest: an unbounded excess, penalise heavily
   }
 };
 

@@ -29,15 +29,15 @@ namespace hrc::alloc {
 // into agent free times and task ready times.
 struct Problem {
   int n = 0, m = 0;
-  int human = -1;                               // agent index of the worker, or -1
-  std::vector<std::vector<double>> dur;         // [task][agent], < 0 = incapable
-  std::vector<std::vector<int>> preds, succs;   // within the problem
-  std::vector<double> ready;                    // earliest start from running predecessors
-  std::vector<double> agent_free;               // per agent
-  std::vector<double> energy;                   // per task
+  int human = -1;                              // agent index of the worker, or -1
+  std::vector<std::vector<double>> dur;        // [task][agent], < 0 = incapable
+  std::vector<std::vector<int>> preds, succs;  // within the problem
+  std::vector<double> ready;                   // earliest start from running predecessors
+  std::vector<double> agent_free;              // per agent
+  std::vector<double> energy;                  // per task
   double now = 0;
   WorkloadParams wp;
-  WorkloadState ws;          // at `now`
+  WorkloadState ws;                    // at `now`
   double human_busy_energy_until = 0;  // human's running task keeps its energy until free
   double human_running_energy = 0;
 };
@@ -46,7 +46,7 @@ struct Schedule {
   std::vector<int> agent;
   std::vector<double> start, finish;
   double makespan = 0;
-  double violation = 0;  // max over t of (X(t) - X_max)^+, 0 = within the limit
+  double violation = 0;                  // max over t of (X(t) - X_max)^+, 0 = within the limit
   bool Better(const Schedule& o) const;  // lexicographic (violation, makespan), eps 1e-9
 };
 

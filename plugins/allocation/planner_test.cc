@@ -159,8 +159,8 @@ TEST(Planned, NeverWorseThanGreedyOnBenchmarkFamilies) {
           done.makespan = psim->makespan_s;
           done.violation = psim->excess_violation;
           EXPECT_TRUE(NotWorse(done, first))
-              << inst.name << ": realised " << done.violation << "/" << done.makespan
-              << " planned " << first.violation << "/" << first.makespan;
+              << inst.name << ": realised " << done.violation << "/" << done.makespan << " planned "
+              << first.violation << "/" << first.makespan;
           if (gs.violation <= 1e-9 && done.violation <= 1e-9) {
             EXPECT_LE(psim->makespan_s, gsim->makespan_s + 1e-9) << inst.name;
           }

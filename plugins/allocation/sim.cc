@@ -55,9 +55,7 @@ Result<SimResult> Simulate(const Instance& inst, const SimOptions& o) {
     if (human < 0 || run[human].task < 0) return inst.workload.rest_energy;
     return inst.tasks[run[human].task].energy;
   };
-  auto point = [&]() {
-    res.workload.push_back({now, human_energy(), Eq5(ws), ws.excess});
-  };
+  auto point = [&]() { res.workload.push_back({now, human_energy(), Eq5(ws), ws.excess}); };
   point();
   const int max_decisions = 20 * n + 100;
   while (finished < n) {
@@ -103,7 +101,8 @@ Result<SimResult> Simulate(const Instance& inst, const SimOptions& o) {
     auto dec = DecisionFromJson(*dj);
     if (!dec.ok()) return dec.status();
     ++res.decisions;
-    if (res.decisions > max_decisions) return Internal("simulate: too many decisions (policy loops)");
+    if (res.decisions > max_decisions)
+      return Internal("simulate: too many decisions (policy loops)");
     if (o.record) {
       res.requests.push_back(req);
       res.decisions_json.push_back(*dj);
@@ -118,7 +117,8 @@ Result<SimResult> Simulate(const Instance& inst, const SimOptions& o) {
         return Internal("simulate: policy started " + s.task + " on " + s.agent + " illegally");
       int i = ti->second;
       for (int q : inst.tasks[i].preds)
-        if (!done[q]) return Internal("simulate: policy started " + s.task + " before its predecessors");
+        if (!done[q])
+          return Internal("simulate: policy started " + s.task + " before its predecessors");
       auto exp = Expected(dm, s.task, s.agent);
       if (!exp) return Internal("simulate: " + s.agent + " cannot do " + s.task);
       double truth = *inst.tasks[i].duration[a];
@@ -129,8 +129,9 @@ Result<SimResult> Simulate(const Instance& inst, const SimOptions& o) {
     }
     bool any_running = false;
     for (const auto& rr : run) any_running = any_running || rr.task >= 0;
-    if (!any_running) return Internal("simulate: policy " + std::string(PolicyName(o.policy)) +
-                                      " started nothing with nothing running at t=" + std::to_string(now));
+    if (!any_running)
+      return Internal("simulate: policy " + std::string(PolicyName(o.policy)) +
+                      " started nothing with nothing running at t=" + std::to_string(now));
     point();
     // --- next event: a completion, or (planned) an overrun of an expected end ---
     double next = 1e300;

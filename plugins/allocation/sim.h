@@ -10,10 +10,9 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/status.hpp"
 #include "plugins/allocation/decide.h"
@@ -24,9 +23,9 @@ namespace hrc::alloc {
 struct SimOptions {
   Policy policy = Policy::kGreedy;
   uint64_t seed = 1;
-  double noise = 0.0;      // actual = expected * (1 + noise * (u1 + u2 - 1)), u ~ U[0,1)
+  double noise = 0.0;            // actual = expected * (1 + noise * (u1 + u2 - 1)), u ~ U[0,1)
   bool learn_durations = false;  // update estimates from completions (duration.h)
-  bool record = false;     // keep every request and decision
+  bool record = false;           // keep every request and decision
   PlannerBudget budget;
 };
 
@@ -49,9 +48,9 @@ struct SimResult {
   double makespan_s = 0;
   double limit = 0;
   WorkloadState final_workload;
-  double excess_violation = 0;          // int (X - X_max)^+ including the rest after the end
-  std::vector<double> idle_s;           // per agent, within [0, makespan]
-  double both_busy_share = 0;           // share of [0, makespan] with every agent busy
+  double excess_violation = 0;  // int (X - X_max)^+ including the rest after the end
+  std::vector<double> idle_s;   // per agent, within [0, makespan]
+  double both_busy_share = 0;   // share of [0, makespan] with every agent busy
   int decisions = 0;
   std::vector<nlohmann::json> requests, decisions_json;  // when record
 };

@@ -46,7 +46,8 @@ TEST(Simulate, ScheduleInvariantsOnTheCrusher) {
     for (const auto& x : r->bars) {  // one task at a time per agent
       for (const auto& y : r->bars) {
         if (&x != &y && x.agent == y.agent) {
-          EXPECT_TRUE(x.end_s <= y.start_s + 1e-9 || y.end_s <= x.start_s + 1e-9) << x.task << y.task;
+          EXPECT_TRUE(x.end_s <= y.start_s + 1e-9 || y.end_s <= x.start_s + 1e-9)
+              << x.task << y.task;
         }
       }
     }

@@ -7,12 +7,12 @@ namespace hrc::alloc {
 
 WorkloadCalibration DefaultCalibration() {
   WorkloadCalibration c;
-  c.rest_deg = {{"trunk", 0},        {"neck", 10},        {"shoulder_left", 0},
-                {"shoulder_right", 0}, {"elbow_left", 80},  {"elbow_right", 80},
-                {"wrist_left", 0},   {"wrist_right", 0}};
-  c.edge_deg = {{"trunk", 60},        {"neck", 20},         {"shoulder_left", 90},
-                {"shoulder_right", 90}, {"elbow_left", 100},  {"elbow_right", 100},
-                {"wrist_left", 15},   {"wrist_right", 15}};
+  c.rest_deg = {{"trunk", 0},          {"neck", 10},       {"shoulder_left", 0},
+                {"shoulder_right", 0}, {"elbow_left", 80}, {"elbow_right", 80},
+                {"wrist_left", 0},     {"wrist_right", 0}};
+  c.edge_deg = {{"trunk", 60},          {"neck", 20},        {"shoulder_left", 90},
+                {"shoulder_right", 90}, {"elbow_left", 100}, {"elbow_right", 100},
+                {"wrist_left", 15},     {"wrist_right", 15}};
   c.energy_at_edges = 0.5;
   return c;
 }
@@ -32,7 +32,8 @@ WorkloadModel Calibrate(const WorkloadCalibration& cal) {
 Result<double> Energy(const WorkloadModel& m, const JointAngles& angles) {
   for (const auto& [joint, deg] : angles) {
     if (!m.rest_deg.count(joint))
-      return InvalidArgument("workload: unknown joint '" + joint + "' (model has trunk, neck, "
+      return InvalidArgument("workload: unknown joint '" + joint +
+                             "' (model has trunk, neck, "
                              "shoulder_*, elbow_*, wrist_*)");
     (void)deg;
   }
@@ -90,9 +91,12 @@ WorkloadState Advance(const WorkloadState& s, double energy, double dt, const Wo
   {
     const double g0 = s.excess - p.excess_cap, g1 = g0 + rate * dt;
     double v = 0;
-    if (g0 >= 0 && g1 >= 0) v = 0.5 * (g0 + g1) * dt;
-    else if (g0 > 0) v = g0 * g0 / (2 * -rate);
-    else if (g1 > 0) v = g1 * g1 / (2 * rate);
+    if (g0 >= 0 && g1 >= 0)
+      v = 0.5 * (g0 + g1) * dt;
+    else if (g0 > 0)
+      v = g0 * g0 / (2 * -rate);
+    else if (g1 > 0)
+      v = g1 * g1 / (2 * rate);
     n.excess_violation = s.excess_violation + v;
   }
   n.excess = x1;

@@ -49,10 +49,10 @@ struct WorkloadParams {
 // The integrals of both variants since t = 0. Value type, copyable.
 struct WorkloadState {
   double elapsed_s = 0;
-  double eq5_integral = 0;  // int_0^t (E - E_L) dt
-  double excess = 0;        // X(t)
-  double peak_excess = 0;   // max X seen
-  double eq5_peak = 0;      // max W(t) at segment ends (t > 0)
+  double eq5_integral = 0;        // int_0^t (E - E_L) dt
+  double excess = 0;              // X(t)
+  double peak_excess = 0;         // max X seen
+  double eq5_peak = 0;            // max W(t) at segment ends (t > 0)
   double time_over_eq5_s = 0;     // measure of {t : W(t) > 0}
   double time_over_excess_s = 0;  // measure of {t : X(t) > X_max}
   double excess_violation = 0;    // int (X(t) - X_max)^+ dt: what the planned policy minimises

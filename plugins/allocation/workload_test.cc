@@ -11,9 +11,9 @@ namespace {
 
 TEST(Workload, CalibrationPutsEveryJointAtItsEdgeAtHalf) {
   WorkloadModel m = Calibrate(DefaultCalibration());
-  JointAngles edge = {{"trunk", 60},       {"neck", 20},       {"shoulder_left", 90},
+  JointAngles edge = {{"trunk", 60},          {"neck", 20},        {"shoulder_left", 90},
                       {"shoulder_right", 90}, {"elbow_left", 100}, {"elbow_right", 60},
-                      {"wrist_left", 15},  {"wrist_right", -15}};
+                      {"wrist_left", 15},     {"wrist_right", -15}};
   EXPECT_NEAR(*Energy(m, edge), 0.5, 1e-12);
   EXPECT_NEAR(*Energy(m, {}), 0.0, 1e-15);  // everything at rest
   // Only the trunk at 30 deg: 1/8 of 0.5 times (30/60)^2.

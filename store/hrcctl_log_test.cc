@@ -39,9 +39,12 @@ void MakeLog(const std::string& dir, int n) {
   for (int i = 1; i <= n; ++i) {
     std::string p = "{\"i\":" + std::to_string(i) + "}";
     Event e{3, 1, 1000 + i, p};
-    ASSERT_TRUE((*s)->Append({&e, 1}).ok());
+    auto t = (*s)->Append({&e, 1});
+    ASSERT_TRUE(t.ok());
+    // One sync per record: later records then prove earlier ones were durable,
+    // so damage before the last one is corruption, not a torn tail.
+    ASSERT_TRUE((*s)->WaitDurable(*t).ok());
   }
-  ASSERT_TRUE((*s)->WaitDurable(n).ok());
 }
 
 TEST(HrcctlLog, VerifyGoodAndDamagedLogs) {

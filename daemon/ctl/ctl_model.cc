@@ -1,7 +1,10 @@
-// daemon/ctl/ctl_model.cc — `hrcctl model FILE [--dot] [--json] [--explore N]`: validates a
-// task-model file offline and prints its summary (states, edges, inputs, actions) or its
-// errors (file:line:column each); --dot writes the Graphviz graph (paper 000 Fig. 7
-// colours); --explore runs the bounded explicit exploration of daemon/model/model.h.
+// daemon/ctl/ctl_model.cc — `hrcctl model [FILE] [--dot] [--json] [--explore N] [--socket PATH]`.
+// With FILE it works offline: validates the task-model file and prints its summary (states,
+// edges, inputs, actions) or its errors (file:line:column each); --dot writes the Graphviz
+// graph (paper 000 Fig. 7 colours); --explore runs the bounded explicit exploration of
+// daemon/model/model.h. Without FILE it asks the running hrcd for its model (socket method
+// model.get, see docs/protocol.md) through QueryDaemonModel of ctl_socket.cc; exit 3 when
+// the daemon is unreachable. One subcommand for both so `model` means the same everywhere.
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -10,16 +13,35 @@
 #include "daemon/model/model.h"
 
 namespace hrc::ctl {
+
+// Defined in ctl_socket.cc: prints the daemon's model (JSON, or DOT text with dot; the
+// JSON-RPC result as one line with as_json) and returns the exit code (commands.h). An empty
+// socket means the default lookup ($HRCD_SOCKET, hrcd.yaml, /var/lib/hrcd/hrcd.sock).
+int QueryDaemonModel(const std::string& socket, bool dot, bool as_json);
+
 namespace {
 
 struct ModelArgs {
   std::string file;
+  std::string socket;
   bool dot = false;
   bool json = false;
   size_t explore = 0;
 };
 
 int RunModel(const ModelArgs& a) {
+  if (a.file.empty()) {
+    if (a.explore) {
+      std::cerr << "hrcctl model: --explore needs a model FILE (it explores offline)\n";
+      return kExitUsage;
+    }
+    return QueryDaemonModel(a.socket, a.dot, a.json);
+  }
+  if (!a.socket.empty()) {
+    std::cerr << "hrcctl model: give either FILE (offline) or --socket PATH (the daemon's "
+                 "model), not both\n";
+    return kExitUsage;
+  }
   auto loaded = model::LoadModelFile(a.file);
   if (!loaded.ok()) {
     std::cerr << loaded.status().message() << "\n";
@@ -71,13 +93,18 @@ int RunModel(const ModelArgs& a) {
 void AddModelCommands(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<ModelArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "model", "Validate a task-model file; print its summary, its errors, or its DOT graph");
-  cmd->add_option("file", args->file, "model YAML file (e.g. config/models/table_assembly.yaml)")
-      ->required();
+      "model", "a task model: FILE validated offline (summary, errors, --dot); no FILE: hrcd's");
+  cmd->add_option("file", args->file,
+                  "model YAML file (e.g. config/models/table_assembly.yaml); omit it to ask "
+                  "the daemon");
   cmd->add_flag("--dot", args->dot, "write the Graphviz DOT graph to stdout");
-  cmd->add_flag("--json", args->json, "print the model as JSON");
+  cmd->add_flag("--json", args->json,
+                "print the model as JSON (without FILE: the JSON-RPC result on one line)");
   cmd->add_option("--explore", args->explore,
-                  "explore up to N reachable states and report dead ends");
+                  "with FILE: explore up to N reachable states and report dead ends");
+  cmd->add_option("--socket", args->socket,
+                  "without FILE: hrcd's socket (default: $HRCD_SOCKET, else socket.path of "
+                  "hrcd.yaml, else /var/lib/hrcd/hrcd.sock)");
   cmd->callback([args, exit_code] { *exit_code = RunModel(*args); });
 }
 

@@ -1,5 +1,6 @@
 // daemon/ctl/ctl_socket.cc — hrcctl's commands that talk to a running hrcd over its socket:
-// status, state, events, model, plugins, signal, pause, resume, abort, run new.
+// status, state, events, plugins, signal, pause, resume, abort, run new; and the daemon half of
+// `hrcctl model` (QueryDaemonModel, called by ctl_model.cc when no FILE is given).
 //
 // Protocol: docs/protocol.md; the client is hrc::rpc::Client (daemon/rpc/client.h).
 // Every command takes --socket PATH and --json (machine output: the JSON-RPC result as
@@ -206,7 +207,7 @@ struct Opts {
   Common common;
   std::optional<uint64_t> at, from, to;
   uint64_t limit = 1000;
-  bool follow = false, dot = false;
+  bool follow = false;
   std::string name, request_id, reason;
   std::vector<std::string> args;
 };
@@ -302,26 +303,8 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     }
   });
 
-  // `hrcctl model FILE` (ctl_model.cc, offline) registers first and owns the name; the
-  // daemon's model is then `hrcctl daemon-model` (see docs/protocol.md "hrcctl").
-  const bool offline_model =
-      !app.get_subcommands([](CLI::App* a) { return a->get_name() == "model"; }).empty();
-  CLI::App* model = app.add_subcommand(offline_model ? "daemon-model" : "model",
-                                       "the running cell's task model from hrcd (JSON, or --dot)");
-  AddCommon(model, &o->common);
-  model->add_flag("--dot", o->dot, "Graphviz DOT (pipe to `dot -Tsvg`)");
-  model->callback([o, exit_code] {
-    auto client = ConnectOrSay(o->common, exit_code);
-    if (!client) return;
-    auto r = CallOrSay(*client, "model.get", {{"format", o->dot ? "dot" : "json"}}, exit_code);
-    if (!r) return;
-    if (o->common.json) return PrintJson(*r);
-    if (o->dot) {
-      std::cout << Str(*r, "text", "") << "\n";
-    } else {
-      PrintPretty(*r);
-    }
-  });
+  // `hrcctl model` (without FILE) is registered by ctl_model.cc, which calls QueryDaemonModel
+  // below.
 
   CLI::App* plugins = app.add_subcommand("plugins",
                                          "loaded plugins: id, version, kind, "
@@ -379,5 +362,23 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
 }  // namespace
 
 HRC_CTL_COMMANDS(40, AddSocketCommands);
+
+// Declared in ctl_model.cc, the owner of the `model` subcommand.
+int QueryDaemonModel(const std::string& socket, bool dot, bool as_json) {
+  int exit_code = kExitOk;
+  Common c{socket, as_json};
+  auto client = ConnectOrSay(c, &exit_code);
+  if (!client) return exit_code;
+  auto r = CallOrSay(*client, "model.get", {{"format", dot ? "dot" : "json"}}, &exit_code);
+  if (!r) return exit_code;
+  if (as_json) {
+    PrintJson(*r);
+  } else if (dot) {
+    std::cout << Str(*r, "text", "") << "\n";
+  } else {
+    PrintPretty(*r);
+  }
+  return exit_code;
+}
 
 }  // namespace hrc::ctl

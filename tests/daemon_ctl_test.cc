@@ -231,7 +231,9 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
   ASSERT_EQ(ev.size(), finished_seq) << r;
   for (size_t i = 0; i < ev.size(); ++i) EXPECT_EQ(ev[i].value("seq", uint64_t{0}), i + 1);
 
-  // plugins: the script world and the console speech plugin, both healthy.
+  // plugins: the script world and the console speech plugin (the cell's two) are loaded
+  // and healthy. Every plugin in the plugin directory loads, so a full build also lists
+  // the allocation plugin; only the cell's are required here.
   r = Sock("plugins");
   ASSERT_EQ(r.rc, 0) << r;
   json pl = r.Json();
@@ -242,8 +244,9 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
     EXPECT_EQ(p.value("health", ""), "ok") << p;
     EXPECT_TRUE(p["actions"].is_array()) << p;
   }
-  std::sort(ids.begin(), ids.end());
-  EXPECT_EQ(ids, (std::vector<std::string>{"hrc.speech.console", "sim.script"})) << r;
+  for (const char* want : {"hrc.speech.console", "sim.script"}) {
+    EXPECT_NE(std::find(ids.begin(), ids.end(), want), ids.end()) << want << " missing: " << r;
+  }
 
   // model (no FILE: the daemon's model.get): JSON with states, and the run's model hash.
   r = Sock("model");

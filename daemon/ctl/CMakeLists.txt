@@ -6,7 +6,9 @@ add_executable(hrcctl hrcctl.cc)
 hrc_defaults(hrcctl)
 target_link_libraries(hrcctl PRIVATE hrc_api CLI11::CLI11)
 target_include_directories(hrcctl PRIVATE ${PROJECT_SOURCE_DIR})
-foreach(part log model socket replay alloc)
+# ctl_alloc.cc is added by plugins/allocation/ (its library is not part of the core,
+# so an HRC_CORE_ONLY build has no `capability`/`gantt`/`workload` commands).
+foreach(part log model socket replay)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ctl_${part}.cc)
     target_sources(hrcctl PRIVATE ctl_${part}.cc)
   endif()

@@ -17,7 +17,9 @@ if(COMMAND hrc_add_plugin)
   hrc_defaults(hrc_allocation)
 endif()
 
+# hrcctl capability | allocate | gantt | workload (daemon/ctl/ctl_alloc.cc).
 if(TARGET hrcctl)
+  target_sources(hrcctl PRIVATE ${PROJECT_SOURCE_DIR}/daemon/ctl/ctl_alloc.cc)
   target_link_libraries(hrcctl PRIVATE hrc_alloc)
 endif()
 

@@ -499,7 +499,10 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
 }
 
 Status PluginHost::Impl::CheckRoutes() const {
-  for (const auto& [action, id] : options_.routes) {
+  for (const auto& route : options_.routes) {
+    // Named references, not a structured binding: clang 14 cannot capture those in lambdas.
+    const std::string& action = route.first;
+    const std::string& id = route.second;
     auto it = std::find_if(plugins_.begin(), plugins_.end(),
                            [&](const auto& p) { return p->info.id == id; });
     if (it == plugins_.end()) {

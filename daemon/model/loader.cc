@@ -1097,7 +1097,13 @@ class Loader {
   bool CompileArgs(const YNode* n, int32_t event, ArgsTemplate* a) {
     nlohmann::json j = nlohmann::json::object();
     if (n && !ArgsToJson(*n, event, &j, &a->holes)) return false;
-    std::string text = j.dump();
+    std::string text;
+    try {
+      text = j.dump();  // throws type_error 316 on a string that is not UTF-8
+    } catch (const nlohmann::json::exception&) {
+      Error(*n, "args contain text that is not valid UTF-8; write the model file in UTF-8");
+      return false;
+    }
     // Split at "\u0001HOLEk\u0001" (nlohmann escapes \x01 as \u0001).
     size_t pos = 0;
     for (size_t k = 0; k < a->holes.size(); ++k) {

@@ -25,6 +25,8 @@
 namespace hrc::model {
 namespace {
 
+std::string FirstInvalidUtf8(std::string_view text);  // defined at the end
+
 constexpr size_t kMaxErrors = 20;
 constexpr uint64_t kMaxOverlapCombos = uint64_t{1} << 20;
 
@@ -145,6 +147,10 @@ class Loader {
     std::stringstream ss;
     ss << f.rdbuf();
     *text = ss.str();
+    if (std::string at = FirstInvalidUtf8(*text); !at.empty()) {
+      Error(tf, "tasks_file " + path + ":" + at + ": this byte is not valid UTF-8; save it as UTF-8");
+      return false;
+    }
     YNode root;
     std::string perr;
     if (!ParseYaml(*text, &root, &perr)) {
@@ -1653,11 +1659,47 @@ class Loader {
   }
 };
 
+// Empty when `text` is valid UTF-8; else "line:col" (1-based) of the first bad byte.
+// Every name and message of a model ends up in JSON (step records, model.get), and
+// nlohmann refuses to dump invalid UTF-8, so the loader refuses it up front.
+std::string FirstInvalidUtf8(std::string_view text) {
+  int line = 1, col = 1;
+  for (size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    bool ok = n != 0 && i + n <= text.size() && !(n == 2 && c < 0xC2) && !(c > 0xF4);
+    for (size_t k = 1; ok && k < n; ++k) {
+      ok = (static_cast<unsigned char>(text[i + k]) & 0xC0) == 0x80;
+    }
+    if (ok && n == 3) {  // no overlong forms, no surrogates
+      const auto c1 = static_cast<unsigned char>(text[i + 1]);
+      ok = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0);
+    }
+    if (ok && n == 4) {  // no overlong forms, nothing above U+10FFFF
+      const auto c1 = static_cast<unsigned char>(text[i + 1]);
+      ok = !(c == 0xF0 && c1 < 0x90) && !(c == 0xF4 && c1 >= 0x90);
+    }
+    if (!ok) return std::to_string(line) + ":" + std::to_string(col);
+    if (c == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+    i += n;
+  }
+  return "";
+}
+
 }  // namespace
 
 Result<std::shared_ptr<const Model>> LoadModelText(std::string_view text,
                                                    std::string_view source_name,
                                                    const std::string& base_dir) {
+  if (std::string at = FirstInvalidUtf8(text); !at.empty()) {
+    return InvalidArgument(std::string(source_name) + ":" + at +
+                           ": this byte is not valid UTF-8; save the model file as UTF-8");
+  }
   Loader l{std::string(source_name), base_dir};
   return l.Load(text);
 }

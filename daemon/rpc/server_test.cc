@@ -138,9 +138,17 @@ class FakeBackend : public Backend {
             MakeJsonText(json{
                 {"seq", seq}, {"class", "input"}, {"payload", std::string(payload_bytes, 'x')}})};
     events_.push_back(e);
+    // Backend contract (backend.h): a sink that returned false is never called again, so
+    // it is forgotten here as the core forgets it, not left for the server's async
+    // Unsubscribe (which raced the next Publish under the sanitizers and failed CI).
     std::vector<SubscriptionId> refused;
-    for (auto& [id, sink] : sinks_) {
-      if (!sink->OnEvent(e)) refused.push_back(id);
+    for (auto it = sinks_.begin(); it != sinks_.end();) {
+      if (it->second->OnEvent(e)) {
+        ++it;
+      } else {
+        refused.push_back(it->first);
+        it = sinks_.erase(it);
+      }
     }
     return refused;
   }

@@ -1,5 +1,5 @@
 # sim/ — the simulated world, exposed to the daemon as hrc.world/1 plugins.
-foreach(part script world)
+foreach(part script crusher world)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

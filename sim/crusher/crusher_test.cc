@@ -1,0 +1,235 @@
+// sim/crusher/crusher_test.cc — the crusher world's logic on the real crusher cell
+// (config/cells/crusher/tasks.yaml): seeded factors, durations per elementary step,
+// request answers at issue time + duration, the worker's task_done, the start_signal,
+// resume from own events, and order independence of same-time items.
+#include "sim/crusher/crusher.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+namespace hrc::crusher {
+namespace {
+
+using nlohmann::json;
+
+std::string ConfigDir() {
+  const char* s = std::getenv("HRC_SOURCE_DIR");
+  return std::string(s ? s : ".") + "/config";
+}
+
+Sim MakeSim(double spread = 0.15, uint64_t seed = 1) {
+  auto cell = alloc::LoadCell(ConfigDir(), "crusher");
+  EXPECT_TRUE(cell.ok()) << cell.status().ToString();
+  SimConfig c;
+  c.config_dir = ConfigDir();
+  c.seed = seed;
+  c.spread = spread;
+  return Sim(cell.ok() ? *cell : alloc::Cell{}, c);
+}
+
+json Step(int64_t vtime, json active, json requests = json::array()) {
+  return {{"kind", "step"}, {"vtime", vtime}, {"active", active}, {"requests", requests},
+          {"finished", false}};
+}
+
+constexpr int64_t kS = 1'000'000'000;
+constexpr int64_t kMs = 1'000'000;
+
+TEST(CrusherFactor, IsSeededAndWithinTheSpread) {
+  double lo = 2, hi = 0;
+  for (int k = 0; k < 200; ++k) {
+    double f = Factor(1, "T" + std::to_string(k), "0", 0.15);
+    EXPECT_EQ(f, Factor(1, "T" + std::to_string(k), "0", 0.15));
+    lo = std::min(lo, f);
+    hi = std::max(hi, f);
+  }
+  EXPECT_GE(lo, 0.85);
+  EXPECT_LE(hi, 1.15);
+  EXPECT_LT(lo, 0.9);  // it does spread
+  EXPECT_GT(hi, 1.1);
+  EXPECT_NE(Factor(1, "T1", "0", 0.15), Factor(2, "T1", "0", 0.15));
+  EXPECT_NE(Factor(1, "T1", "0", 0.15), Factor(1, "T1", "1", 0.15));
+  EXPECT_EQ(Factor(7, "T1", "0", 0.0), 1.0);
+}
+
+TEST(CrusherSim, RobotDurationIsTheTaskDividedOverItsSteps) {
+  Sim s = MakeSim(0.0);
+  // T1: robot 5.2 s over 4 elementary steps.
+  for (size_t k = 0; k < 4; ++k) EXPECT_EQ(*s.RobotStepNs("T1", k), 1300 * kMs);
+  EXPECT_FALSE(s.RobotStepNs("T1", 4).ok());
+  EXPECT_FALSE(s.RobotStepNs("T12", 0).ok());  // human only: no robot duration
+  EXPECT_EQ(*s.HumanNs("T12"), 6 * kS);
+  Sim n = MakeSim(0.15);
+  int64_t sum = 0;
+  for (size_t k = 0; k < 4; ++k) sum += *n.RobotStepNs("T1", k);
+  EXPECT_NE(sum, 5200 * kMs);
+  EXPECT_NEAR(static_cast<double>(sum), 5.2e9, 0.15 * 5.2e9);
+}
+
+TEST(CrusherSim, FindsTheElementaryStepByKindObjectAndTarget) {
+  Sim s = MakeSim();
+  EXPECT_EQ(*s.FindStep("T1", "move_to_object", "shaft", ""), 0u);
+  EXPECT_EQ(*s.FindStep("T1", "move_to_target", "shaft", "shaft_tray"), 2u);
+  EXPECT_EQ(*s.FindStep("T1", "release", "shaft", ""), 3u);
+  auto bad = s.FindStep("T1", "grasp", "blade_1", "");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("its steps: move_to_object shaft"), std::string::npos)
+      << bad.status().message();
+  EXPECT_FALSE(s.FindStep("T99", "grasp", "shaft", "").ok());
+}
+
+TEST(CrusherSim, ProposesTheStartSignalAtZero) {
+  Sim s = MakeSim();
+  ASSERT_EQ(s.NextTime(), 0);
+  auto due = s.TakeDue(0);
+  ASSERT_EQ(due.size(), 1u);
+  EXPECT_EQ(due[0].kind, Act::Kind::kPropose);
+  EXPECT_EQ(due[0].event_type, "operator_command");
+  EXPECT_EQ(due[0].payload["name"], "start_signal");
+  EXPECT_FALSE(s.NextTime().has_value());
+}
+
+TEST(CrusherSim, AnswersAMotionAtIssueTimePlusItsDuration) {
+  Sim s = MakeSim();
+  (void)s.TakeDue(0);
+  json req = {{"id", "9.0"}, {"action", "motion.grasp"},
+              {"args", {{"task", "T1"}, {"object", "shaft"}, {"target", ""}}}};
+  EXPECT_TRUE(s.Deliver(Step(2 * kS, {"assembly.robot.exec_T1.s1_grasp"}, {req})).empty());
+  s.Start(9, 0, "motion.grasp", req["args"], 5 * kS);  // host time later: issue time wins
+  const int64_t d = *s.RobotStepNs("T1", 1);
+  ASSERT_EQ(s.NextTime(), 2 * kS + d);
+  EXPECT_TRUE(s.TakeDue(2 * kS + d - 1).empty());
+  auto due = s.TakeDue(2 * kS + d);
+  ASSERT_EQ(due.size(), 1u);
+  EXPECT_EQ(due[0].kind, Act::Kind::kComplete);
+  EXPECT_EQ(due[0].seq, 9u);
+  EXPECT_EQ(due[0].index, 0u);
+  EXPECT_EQ(due[0].payload["step"], "s1_grasp");
+  EXPECT_EQ(due[0].payload["duration_ms"], d / kMs);
+}
+
+TEST(CrusherSim, RefusesARequestItCannotAnswerOneSecondLater) {
+  Sim s = MakeSim();
+  (void)s.TakeDue(0);
+  s.Start(4, 1, "motion.screw", {{"task", "T12"}, {"object", "motor"}, {"target", ""}}, 3 * kS);
+  ASSERT_EQ(s.NextTime(), 4 * kS);
+  auto due = s.TakeDue(4 * kS);
+  ASSERT_EQ(due.size(), 1u);
+  EXPECT_EQ(due[0].kind, Act::Kind::kFail);
+  EXPECT_TRUE(due[0].error);
+  EXPECT_NE(due[0].payload["error"].get<std::string>().find("4.1 motion.screw"),
+            std::string::npos);
+}
+
+TEST(CrusherSim, CancelDropsTheAnswer) {
+  Sim s = MakeSim();
+  (void)s.TakeDue(0);
+  s.Start(9, 0, "motion.release", {{"task", "T1"}, {"object", "shaft"}, {"target", ""}}, 0);
+  ASSERT_TRUE(s.NextTime().has_value());
+  s.Cancel(9, 0);
+  EXPECT_FALSE(s.NextTime().has_value());
+}
+
+TEST(CrusherSim, TheWorkerSignalsTaskDoneAfterTheirDuration) {
+  Sim s = MakeSim();
+  (void)s.TakeDue(0);
+  const int64_t t0 = 7 * kS;
+  auto acts = s.Deliver(Step(t0, {"assembly.human.instructing_T12", "assembly.robot.waiting"}));
+  ASSERT_EQ(acts.size(), 1u);
+  EXPECT_EQ(acts[0].event_type, "observation");
+  EXPECT_EQ(acts[0].payload["name"], kInstructedName);
+  EXPECT_EQ(acts[0].payload["args"]["task"], "T12");
+  EXPECT_EQ(acts[0].payload["args"]["at_ns"], t0);
+  const int64_t d = *s.HumanNs("T12");
+  EXPECT_EQ(acts[0].payload["args"]["due_ns"], t0 + d);
+  // Still instructing in later records: scheduled once.
+  EXPECT_TRUE(s.Deliver(Step(t0 + 5, {"assembly.human.instructing_T12"})).empty());
+  ASSERT_EQ(s.NextTime(), t0 + d);
+  auto due = s.TakeDue(t0 + d);
+  ASSERT_EQ(due.size(), 1u);
+  EXPECT_EQ(due[0].event_type, "human_signal");
+  EXPECT_EQ(due[0].payload["name"], "task_done");
+  EXPECT_EQ(due[0].payload["args"]["task"], "T12");
+  EXPECT_FALSE(s.NextTime().has_value());
+}
+
+TEST(CrusherSim, ResumeReschedulesWhatIsPendingInOwnEvents) {
+  Sim live = MakeSim();
+  (void)live.TakeDue(0);
+  (void)live.Deliver(Step(2 * kS, {"assembly.human.instructing_T1"}));
+  (void)live.Deliver(Step(3 * kS, {"assembly.human.instructing_T1"}));
+  const int64_t due = *live.HumanNs("T1") + 2 * kS;
+
+  Sim r = MakeSim();
+  json events = json::array(
+      {{{"type", "operator_command"}, {"vtime", 0}, {"name", "start_signal"}, {"args", json::object()}},
+       {{"type", "observation"}, {"vtime", 2 * kS}, {"name", kInstructedName},
+        {"args", {{"task", "T1"}, {"at_ns", 2 * kS}}}}});
+  r.Resume(3 * kS, events);
+  ASSERT_EQ(r.NextTime(), due);
+  EXPECT_EQ(r.TakeDue(due)[0].payload.dump(), live.TakeDue(due)[0].payload.dump());
+  // A later record that still shows instructing_T1 does not schedule it twice.
+  EXPECT_TRUE(r.Deliver(Step(due - 1, {"assembly.human.instructing_T1"})).empty());
+  EXPECT_FALSE(r.NextTime().has_value());
+
+  // A task_done already recorded is not pending; no start_signal recorded: it comes now.
+  Sim q = MakeSim();
+  events.erase(0);
+  events.push_back({{"type", "human_signal"}, {"vtime", due}, {"name", "task_done"},
+                    {"args", {{"task", "T1"}}}});
+  q.Resume(due, events);
+  ASSERT_EQ(q.NextTime(), due);
+  auto acts = q.TakeDue(due);
+  ASSERT_EQ(acts.size(), 1u);
+  EXPECT_EQ(acts[0].payload["name"], "start_signal");
+}
+
+TEST(CrusherSim, SameTimeItemsComeInOneOrderWhateverTheInsertionOrder) {
+  Sim a = MakeSim(0.0);
+  Sim b = MakeSim(0.0);
+  (void)a.TakeDue(0);
+  (void)b.TakeDue(0);
+  // T2 release and T3 release: robot 3.1/4 and 2.7/4 s; issue them so both end at 10 s.
+  const int64_t d2 = *a.RobotStepNs("T2", 3), d3 = *a.RobotStepNs("T3", 3);
+  json r2 = {{"task", "T2"}, {"object", "blade_1"}, {"target", ""}};
+  json r3 = {{"task", "T3"}, {"object", "spacer_1"}, {"target", ""}};
+  a.Start(20, 0, "motion.release", r2, 10 * kS - d2);
+  a.Start(30, 0, "motion.release", r3, 10 * kS - d3);
+  b.Start(30, 0, "motion.release", r3, 10 * kS - d3);
+  b.Start(20, 0, "motion.release", r2, 10 * kS - d2);
+  auto x = a.TakeDue(10 * kS), y = b.TakeDue(10 * kS);
+  ASSERT_EQ(x.size(), 2u);
+  ASSERT_EQ(y.size(), 2u);
+  EXPECT_EQ(x[0].seq, 20u);
+  EXPECT_EQ(y[0].seq, 20u);
+}
+
+TEST(CrusherSim, ANewRunProposesTheStartSignalAgain) {
+  Sim s = MakeSim();
+  EXPECT_TRUE(s.Deliver(Step(0, {"idle"})).empty());  // the run start, before start_signal
+  (void)s.TakeDue(0);
+  (void)s.Deliver(Step(0, {"assembly.human.instructing_T1", "assembly.robot.selecting"}));
+  (void)s.Deliver(Step(50 * kS, {"idle"}));  // run.new
+  ASSERT_EQ(s.NextTime(), 50 * kS);
+  auto acts = s.TakeDue(50 * kS);
+  ASSERT_EQ(acts.size(), 1u);  // the old run's task_done is gone
+  EXPECT_EQ(acts[0].payload["name"], "start_signal");
+}
+
+TEST(CrusherConfig, ResolvesConfigDirAgainstTheCellFileAndChecksFields) {
+  auto c = ParseSimConfig({{"cell_dir", "/x/config/cells"}, {"config_dir", ".."},
+                           {"seed", 3}, {"spread", 0.2}});
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->config_dir, "/x/config");
+  EXPECT_EQ(c->cell, "crusher");
+  EXPECT_EQ(c->seed, 3u);
+  EXPECT_EQ(c->spread, 0.2);
+  EXPECT_FALSE(ParseSimConfig({{"spread", 2.0}}).ok());
+  EXPECT_FALSE(ParseSimConfig({{"seed", -1}}).ok());
+  EXPECT_FALSE(ParseSimConfig({{"sead", 1}}).ok());
+  EXPECT_FALSE(ParseSimConfig({{"config_dir", 5}}).ok());
+}
+
+}  // namespace
+}  // namespace hrc::crusher

@@ -1,0 +1,142 @@
+// sim/crusher/crusher_world.cc — `sim.crusher`, the hrc.world/1 plugin of the crusher
+// cell (paper 001): owns virtual time, answers the Panda's motion.* requests after seeded
+// durations, plays the worker (task_done after the worker's seeded duration of the task
+// they were instructed to do) and the operator (start_signal at the run's start).
+// The logic is sim/crusher/crusher.h (pure); this file is the ABI adapter.
+//
+// World protocol (DESIGN.md), as sim/script: Deliver learns each request's issue time and
+// the worker's region from the derived step record the core delivers before it
+// dispatches the step's requests; StartAction schedules; NextTime reports the earliest
+// scheduled time; Advance(t) completes / proposes what is due at t, at t. Resume
+// rebuilds the schedule from this world's own recorded events.
+//
+// Thread: every hook runs on the core thread; the mutex guards the Sim because
+// StartAction and Cancel are [thread-safe] by ABI. Host calls are made without the lock.
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hrc/plugin.hpp"
+#include "plugins/allocation/cell.h"
+#include "sim/crusher/crusher.h"
+
+namespace {
+
+using hrc::crusher::Act;
+using hrc::crusher::Sim;
+using nlohmann::json;
+
+Sim MakeSim(std::string_view config_text) {
+  json cfg = json::parse(config_text, nullptr, false);
+  if (cfg.is_discarded()) cfg = json::object();
+  auto c = hrc::crusher::ParseSimConfig(cfg);
+  if (!c.ok()) throw std::runtime_error(c.status().message() + " (sim/crusher/README.md)");
+  auto cell = hrc::alloc::LoadCell(c->config_dir, c->cell);
+  if (!cell.ok()) {
+    throw std::runtime_error("sim.crusher: loading cell '" + c->cell + "' from config_dir " +
+                             c->config_dir + ": " + cell.status().message());
+  }
+  return Sim(std::move(*cell), *c);
+}
+
+class CrusherWorld final : public hrc::sdk::Plugin {
+ public:
+  explicit CrusherWorld(const hrc_host* h) : Plugin(h), sim_(MakeSim(host().Config())) {
+    host().Log(HRC_LOG_INFO, "sim.crusher: cell " + sim_.config().cell + " (" +
+                                 std::to_string(sim_.cell().tasks.size()) + " tasks), seed " +
+                                 std::to_string(sim_.config().seed) + ", spread " +
+                                 json(sim_.config().spread).dump());
+  }
+  CrusherWorld(const CrusherWorld&) = delete;
+  CrusherWorld& operator=(const CrusherWorld&) = delete;
+
+  void StartAction(const hrc::sdk::Request& r) override {
+    json args = json::parse(r.args, nullptr, false);
+    if (!args.is_object()) args = json::object();
+    const hrc_vtime now = host().Now();
+    std::lock_guard<std::mutex> lock(mu_);
+    sim_.Start(r.id.seq, r.id.index, r.action, args, now);
+  }
+
+  void Cancel(hrc_request_id id) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    sim_.Cancel(id.seq, id.index);
+  }
+
+  void Deliver(std::string_view record) override {
+    json j = json::parse(record, nullptr, false);
+    const hrc_vtime t = j.is_object() ? j.value("vtime", hrc_vtime{0}) : 0;
+    std::vector<Act> acts;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      acts = sim_.Deliver(j);
+    }
+    Do(acts, t);
+  }
+
+  std::optional<hrc_vtime> NextTime() override {
+    std::lock_guard<std::mutex> lock(mu_);
+    return sim_.NextTime();
+  }
+
+  void Advance(hrc_vtime t) override {
+    std::vector<Act> acts;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      acts = sim_.TakeDue(t);
+    }
+    Do(acts, t);
+  }
+
+  void Resume(hrc_vtime last_vtime, std::string_view own_events) override {
+    json events = json::parse(own_events, nullptr, false);
+    std::lock_guard<std::mutex> lock(mu_);
+    sim_.Resume(last_vtime, events.is_discarded() ? json::array() : events);
+    host().Log(HRC_LOG_INFO, "sim.crusher: resumed at t=" + hrc::crusher::Seconds(last_vtime) +
+                                 " s from " + std::to_string(events.size()) + " own events");
+  }
+
+ private:
+  // Host calls, in order, at virtual time t; no lock held (the host may call back).
+  void Do(const std::vector<Act>& acts, hrc_vtime t) {
+    for (const Act& a : acts) {
+      const hrc_request_id id{a.seq, a.index, 0};
+      switch (a.kind) {
+        case Act::Kind::kComplete:
+          host().Complete(id, HRC_OUTCOME_OK, a.payload.dump(), t);
+          break;
+        case Act::Kind::kFail:
+          host().Complete(id, HRC_OUTCOME_FAILURE, a.payload.dump(), t);
+          break;
+        case Act::Kind::kPropose:
+          host().Propose(a.event_type.c_str(), a.payload.dump(), t);
+          break;
+        case Act::Kind::kLog:
+          break;
+      }
+      if (!a.note.empty()) {
+        host().Log(a.error ? HRC_LOG_ERROR : HRC_LOG_INFO,
+                   "t=" + hrc::crusher::Seconds(t) + " " + a.note);
+      }
+    }
+  }
+
+  std::mutex mu_;
+  Sim sim_;  // guarded by mu_
+};
+
+inline constexpr const char* kCrusherActions[] = {
+    "motion.move_to_object", "motion.grasp", "motion.move_to_target",
+    "motion.release",        "motion.screw", "motion.connect",
+    nullptr,
+};
+inline constexpr const char* kCrusherEvents[] = {"human_signal", "observation",
+                                                 "operator_command", nullptr};
+
+}  // namespace
+
+HRC_PLUGIN(CrusherWorld, "sim.crusher", "0.1.0", HRC_KIND_WORLD, kCrusherEvents, kCrusherActions,
+           "crusher cell world: seeded Panda motions, the worker's task_done, the start_signal")

@@ -195,6 +195,14 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
   EXPECT_TRUE(st["state"].value("finished", false)) << r;
   EXPECT_EQ(st["state"]["pending"], json::array()) << r;
   const std::string final_hash = st.value("hash", "");
+  // Without --json: the readable form, the same facts.
+  r = Ctl("state --socket " + sock_);
+  ASSERT_EQ(r.rc, 0) << r;
+  EXPECT_NE(r.out.find("state hash " + final_hash), std::string::npos) << r;
+  EXPECT_NE(r.out.find("finished: yes"), std::string::npos) << r;
+  EXPECT_NE(r.out.find("active states:\n  done\n"), std::string::npos) << r;
+  EXPECT_NE(r.out.find("pending requests: none"), std::string::npos) << r;
+  EXPECT_EQ(r.out.find('{'), std::string::npos) << "JSON in the readable form: " << r;
 
   // state --at 2: the state after the first step record, before anything was attached.
   r = Sock("state --at 2");
@@ -258,9 +266,19 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
   ASSERT_TRUE(mo["model"]["states"].is_array()) << r;
   EXPECT_FALSE(mo["model"]["states"].empty()) << r;
 
-  // signal with a name the model does not take: recorded, answered ignored with a reason,
+  // A signal the model does not declare: refused (-32602, exit 2) with a message naming it,
+  // and nothing is appended.
+  json before = StatusUntil(5000, [](const json& s) { return s.is_object(); });
+  r = Sock("signal no_such_signal --request-id ctl-test-0");
+  EXPECT_EQ(r.rc, 2) << r;
+  EXPECT_NE(r.err.find("no_such_signal"), std::string::npos) << r;
+  EXPECT_NE(r.err.find("nothing was appended"), std::string::npos) << r;
+  json after = StatusUntil(5000, [](const json& s) { return s.is_object(); });
+  EXPECT_EQ(after["durable_seq"], before["durable_seq"]) << before << "\n" << after;
+
+  // A control the finished state does not take: recorded, answered ignored with a reason,
   // exit 1. The same request id again returns the first answer and appends nothing.
-  r = Sock("signal no_such_signal --request-id ctl-test-1");
+  r = Sock("resume --request-id ctl-test-1");
   EXPECT_EQ(r.rc, 1) << r;
   json sig = r.Json();
   ASSERT_TRUE(sig.is_object()) << r;
@@ -268,14 +286,14 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
   EXPECT_FALSE(sig.value("reason", "").empty()) << r;
   const uint64_t sig_seq = sig.value("seq", uint64_t{0});
   EXPECT_GT(sig_seq, finished_seq) << r;
-  json before = StatusUntil(5000, [](const json& s) { return s.is_object(); });
-  r = Sock("signal no_such_signal --request-id ctl-test-1");
+  before = StatusUntil(5000, [](const json& s) { return s.is_object(); });
+  r = Sock("resume --request-id ctl-test-1");
   EXPECT_EQ(r.rc, 1) << r;
   json again = r.Json();
   ASSERT_TRUE(again.is_object()) << r;
   EXPECT_EQ(again.value("seq", uint64_t{0}), sig_seq) << r;
   EXPECT_EQ(again.value("outcome", ""), "ignored") << r;
-  json after = StatusUntil(5000, [](const json& s) { return s.is_object(); });
+  after = StatusUntil(5000, [](const json& s) { return s.is_object(); });
   EXPECT_EQ(after["durable_seq"], before["durable_seq"]) << before << "\n" << after;
 
   // pause then resume: accepted, and status shows the flag.

@@ -356,5 +356,41 @@ TEST_F(DaemonTest, RefusesAChangedModelAndBeginsANewRunOnRequest) {
   EXPECT_FALSE(rep->divergence.has_value());
 }
 
+TEST_F(DaemonTest, PauseSurvivesKillNineAndARepeatedPauseIsIgnored) {
+  Transcript t = FullRun();
+  ASSERT_TRUE(t.finished);
+  Start();
+  const std::string sock = "--socket " + (dir_ / "s.sock").string() + " --json";
+  std::string out;
+  int rc = -1;
+  for (int i = 0; i < 200 && (rc = Ctl("status " + sock, &out)) != 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(rc, 0) << out;
+  ASSERT_EQ(Ctl("pause --reason e2e " + sock, &out), 0) << out;
+  EXPECT_NE(out.find("\"accepted\""), std::string::npos) << out;
+  ASSERT_EQ(Ctl("status " + sock, &out), 0) << out;
+  EXPECT_NE(out.find("\"paused\":true"), std::string::npos) << out;
+  kill(pid_, SIGKILL);
+  Wait(10000);
+  Start();
+  for (int i = 0; i < 200 && (rc = Ctl("status " + sock, &out)) != 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("\"paused\":true"), std::string::npos)
+      << "the pause was lost over kill -9: " << out;
+  EXPECT_EQ(Ctl("pause " + sock, &out), 1) << out;  // ignored: exit 1
+  EXPECT_NE(out.find("already paused"), std::string::npos) << out;
+  ASSERT_EQ(Ctl("resume " + sock, &out), 0) << out;
+  ASSERT_EQ(Ctl("status " + sock, &out), 0) << out;
+  EXPECT_NE(out.find("\"paused\":false"), std::string::npos) << out;
+  kill(pid_, SIGTERM);
+  EXPECT_EQ(Wait(10000), 0) << Slurp(dir_ / "hrcd.log");
+  auto rep = ReplayDir((dir_ / "data").string(), {});
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  EXPECT_FALSE(rep->divergence.has_value());
+}
+
 }  // namespace
 }  // namespace hrc::core

@@ -85,6 +85,9 @@ class Core::Impl {
   std::unique_ptr<store::Store> store;
   std::shared_ptr<const model::Model> model;
   std::string model_hash;
+  // The model's human_signal inputs (set once in Open, read by socket threads):
+  // human.signal refuses any other name before anything is appended.
+  std::set<std::string> human_signals;
   model::State state;
   model::StepResult scratch;
   std::unique_ptr<host::PluginHost> host;
@@ -106,7 +109,7 @@ class Core::Impl {
   // core-thread only
   std::vector<Item> ready;
   std::map<std::string, json> dedup;  // client_request_id -> {seq, outcome, reason}
-  bool paused = false;
+  std::atomic<bool> paused{false};  // written by the core thread, read by Status()
   bool idle_told = false;
   uint64_t since_snapshot = 0;
   Clock::time_point last_snapshot = Clock::now();
@@ -131,7 +134,27 @@ class Core::Impl {
       if (!ok) {
         spdlog::error("core: queue full ({} items) for {} ms: refusing an input from {}",
                       queue.size(), cfg.propose_deadline_ms, it.input.source);
-        if (it.done) (*it.done)(Unavailable("the core's queue stayed full past its deadline"));
+        if (it.done) {
+          // A socket client is told; nothing is appended (docs/protocol.md).
+          (*it.done)(Unavailable("the core's queue stayed full past its deadline"));
+          return;
+        }
+        // A plugin's input cannot be refused to its face (propose returns nothing), so the
+        // loss is recorded: a discard record past the bound, which the core folds next.
+        // The model's deadline for a lost action result still fires.
+        if (it.kind == Item::kInput) {
+          Item n;
+          n.kind = Item::kNotice;
+          n.input.source = it.input.source;
+          n.notice = {{"kind", "refused"},
+                      {"plugin", it.input.source},
+                      {"message", "the core's queue stayed full past propose_deadline_ms; "
+                                  "this input was not recorded"},
+                      {"detail", ToJson(it.input)},
+                      {"vtime", it.input.vtime}};
+          queue.push_back(std::move(n));
+          qcv.notify_all();
+        }
         return;
       }
     }
@@ -338,6 +361,15 @@ class Core::Impl {
         }
       }
       const uint64_t seq = next_seq;
+      std::string control_ignored;  // a pause of a paused cell, a resume of a running one
+      if (it.control == "pause" || it.control == "resume") {
+        const bool want = it.control == "pause";
+        if (paused == want) {
+          control_ignored = want ? "the cell is already paused" : "the cell is not paused";
+          in.args["ignored"] = control_ignored;  // so a restart answers a retry the same
+        }
+        paused = want;
+      }
       recs.emplace_back(in.type, Encode(ToJson(in)));
       StepRecord s = Fold(*model, &state, ToModelInput(in, seq), &scratch);
       recs.emplace_back(rt::kStep, Encode(ToJson(s)));
@@ -348,6 +380,10 @@ class Core::Impl {
       e.reply.outcome = ignored && it.control.empty() ? rpc::ControlReply::Outcome::kIgnored
                                                       : rpc::ControlReply::Outcome::kAccepted;
       e.reply.reason = ignored && it.control.empty() ? s.body.value("reason", "") : "";
+      if (!control_ignored.empty()) {
+        e.reply.outcome = rpc::ControlReply::Outcome::kIgnored;
+        e.reply.reason = control_ignored;
+      }
       if (!in.client_request_id.empty()) {
         dedup[in.client_request_id] = {
             {"seq", seq},
@@ -355,8 +391,6 @@ class Core::Impl {
                                                                                : "ignored"},
             {"reason", e.reply.reason}};
       }
-      if (it.control == "pause") paused = true;
-      if (it.control == "resume") paused = false;
       if (it.control == "abort") {
         for (const auto& p : state.pending) e.cancel.push_back({p.id.seq, p.id.index});
       }
@@ -510,6 +544,9 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
                                 std::filesystem::path(config.cell.model_path).parent_path());
   if (!m.ok()) return m.status();
   I.model = *m;
+  for (const auto& in : model::ModelToJson(*I.model).value("inputs", json::array())) {
+    if (in.value("kind", "") == "human_signal") I.human_signals.insert(in.value("name", ""));
+  }
   I.model_hash = Sha256Hex(config.cell.model_text);
   I.state = model::InitialState(*I.model);
 
@@ -555,15 +592,20 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         last_input_seq = r.seq;
         last_vtime = e->vtime;
         if (!e->client_request_id.empty()) {
-          C.dedup[e->client_request_id] = {{"seq", r.seq}, {"outcome", "accepted"},
-                                           {"reason", ""}};
+          // Controls carry their own outcome (args.ignored); other inputs take the
+          // model's, from the step record below.
+          const bool ctl = r.type == rt::kOperatorCommand;
+          const bool ign = ctl && e->args.contains("ignored") && e->args["ignored"].is_string();
+          C.dedup[e->client_request_id] = {
+              {"seq", r.seq}, {"outcome", ign ? "ignored" : "accepted"},
+              {"reason", ign ? e->args["ignored"].get<std::string>() : ""}, {"control", ctl}};
         }
       } else if (r.type == rt::kStep && r.seq == last_input_seq + 1 && last_input_seq > 0) {
         // the outcome of the dedup entry, if the input had a client id
         auto p = Decode(r.payload, r.type, r.seq);
         if (p.ok() && p->value("ignored", false)) {
           for (auto& [k, v] : C.dedup) {
-            if (v["seq"] == last_input_seq) {
+            if (v["seq"] == last_input_seq && !v.value("control", false)) {
               v["outcome"] = "ignored";
               v["reason"] = p->value("reason", "");
             }
@@ -627,6 +669,10 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         auto e = InputFromJson(r.type, *p, r.seq);
         if (!e.ok()) return e.status();
         in = ToModelInput(*e, r.seq);
+        // The pause flag is the core's, not the model's: rebuilt from the log.
+        if (r.type == rt::kOperatorCommand && (e->name == "pause" || e->name == "resume")) {
+          C.paused = e->name == "pause";
+        }
         if (e->source == C.cfg.cell.world_plugin && !C.cfg.cell.world_plugin.empty()) {
           json w = {{"type", std::string(TypeName(r.type))}, {"vtime", e->vtime},
                     {"name", e->name}, {"args", e->args}};
@@ -797,8 +843,14 @@ void Core::OnProposal(host::Proposal p) {
   auto type = TypeFromName(p.event_type);
   if (!type || ClassOf(*type) != RecordClass::kInput || *type == rt::kActionResult ||
       *type == rt::kTimerFired) {
-    spdlog::error("core: plugin {} proposed '{}', which is not a proposable input type",
-                  p.source, p.event_type);
+    host::Notice n;
+    n.kind = host::NoticeKind::kRefused;
+    n.plugin_id = p.source;
+    n.message = "proposed '" + p.event_type +
+                "', which is not a proposable input type (human_signal, observation, "
+                "operator_command)";
+    n.detail = {{"event_type", p.event_type}, {"payload", p.payload}};
+    OnHostNotice(std::move(n));  // logged and recorded as a discard record
     return;
   }
   Item it;
@@ -810,8 +862,12 @@ void Core::OnProposal(host::Proposal p) {
                       ? p.payload["args"]
                       : json::object();
   if (it.input.name.empty()) {
-    spdlog::error("core: plugin {} proposed a {} without a name: {}", p.source, p.event_type,
-                  p.payload.dump());
+    host::Notice n;
+    n.kind = host::NoticeKind::kMalformed;
+    n.plugin_id = p.source;
+    n.message = "proposed a " + p.event_type + " without a \"name\"";
+    n.detail = {{"event_type", p.event_type}, {"payload", p.payload}};
+    OnHostNotice(std::move(n));
     return;
   }
   impl_->Enqueue(std::move(it), false);
@@ -893,7 +949,7 @@ Result<json> Core::Status() {
                       : json("failed: " + h.status.message());
   j["vtime_ns"] = now_.load();
   j["finished"] = finished_.load();
-  j["paused"] = C.paused;
+  j["paused"] = C.paused.load();
   return j;
 }
 
@@ -979,6 +1035,15 @@ void Core::Control(rpc::ControlRequest req, rpc::ControlDone done) {
     case rpc::Method::kHumanSignal:
       it.input.type = rt::kHumanSignal;
       it.input.name = req.params.value("name", "");
+      if (!impl_->human_signals.count(it.input.name)) {
+        std::string declared;
+        for (const auto& n : impl_->human_signals) declared += (declared.empty() ? "" : ", ") + n;
+        (*it.done)(InvalidArgument("human.signal: the model declares no human signal '" +
+                                   it.input.name + "' (declared: " +
+                                   (declared.empty() ? "none" : declared) +
+                                   "); nothing was appended"));
+        return;
+      }
       it.input.args = req.params.contains("args") && req.params["args"].is_object()
                           ? req.params["args"]
                           : json::object();

@@ -13,6 +13,8 @@ foreach(part log model socket replay)
     target_sources(hrcctl PRIVATE ctl_${part}.cc)
   endif()
 endforeach()
+target_sources(hrcctl PRIVATE state_text.cc)
+target_link_libraries(hrcctl PRIVATE nlohmann_json::nlohmann_json)
 # store/ is configured before daemon/, so the store's link line lives here.
 if(TARGET hrc_store AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ctl_log.cc)
   target_link_libraries(hrcctl PRIVATE hrc_store nlohmann_json::nlohmann_json)

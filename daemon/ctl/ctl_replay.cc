@@ -8,6 +8,7 @@
 
 #include "daemon/core/replay.h"
 #include "daemon/ctl/commands.h"
+#include "daemon/ctl/state_text.h"
 
 namespace hrc::ctl {
 namespace {
@@ -61,7 +62,7 @@ void AddReplayCommands(CLI::App& app, int* exit_code) {
     if (args->json) {
       std::cout << out.dump() << "\n";
     } else if (args->until > 0) {
-      std::cout << rep->state.dump(2) << "\n";
+      PrintStateText(rep->state, std::cout);
     } else {
       std::cout << "replay ok: " << rep->records << " records, " << rep->inputs
                 << " inputs folded, " << rep->steps_checked << " step records match, "

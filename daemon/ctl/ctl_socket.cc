@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "daemon/ctl/commands.h"
+#include "daemon/ctl/state_text.h"
 #include "daemon/rpc/client.h"
 
 namespace hrc::ctl {
@@ -253,7 +254,12 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     if (!client) return;
     auto r = o->at ? CallOrSay(*client, "state.at", {{"seq", *o->at}}, exit_code)
                    : CallOrSay(*client, "state.get", json::object(), exit_code);
-    if (r) o->common.json ? PrintJson(*r) : PrintPretty(*r);
+    if (!r) return;
+    if (o->common.json) {
+      PrintJson(*r);
+    } else {
+      PrintStateText(*r, std::cout);
+    }
   });
 
   CLI::App* events = app.add_subcommand("events",

@@ -26,3 +26,15 @@ add_test(NAME plugin_exports_only_entry_speech
   COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:hrc_speech> -DNM=${CMAKE_NM}
           -P ${PROJECT_SOURCE_DIR}/daemon/host/testdata/check_exports.cmake)
 set_tests_properties(plugin_exports_only_entry_speech PROPERTIES TIMEOUT 30)
+
+# The same skeleton loaded by hrcd itself (not only by hrc-plugin-check).
+if(TARGET hrcd AND TARGET hrcctl)
+  set_tests_properties(plugin_skeleton_installed_sdk PROPERTIES FIXTURES_SETUP skeleton_so)
+  add_test(NAME plugin_skeleton_loaded_by_hrcd
+    COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/plugins/skeleton_in_hrcd.sh
+      $<TARGET_FILE:hrcd> $<TARGET_FILE:hrcctl> ${PROJECT_BINARY_DIR}/hrc-plugins
+      ${CMAKE_CURRENT_BINARY_DIR}/plugin_skeleton_installed_sdk/build ${PROJECT_SOURCE_DIR}
+      ${CMAKE_CURRENT_BINARY_DIR}/plugin_skeleton_loaded_by_hrcd)
+  set_tests_properties(plugin_skeleton_loaded_by_hrcd PROPERTIES TIMEOUT 60
+    FIXTURES_REQUIRED skeleton_so)
+endif()

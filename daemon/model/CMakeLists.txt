@@ -20,5 +20,6 @@ hrc_test(model_test SOURCES model_test.cc LIBS hrc_model TIMEOUT 120)
 hrc_test(model_table_test SOURCES table_test.cc LIBS hrc_model TIMEOUT 120)
 hrc_test(model_crusher_test SOURCES crusher_test.cc LIBS hrc_model yaml-cpp TIMEOUT 120)
 hrc_test(model_broken_test SOURCES broken_test.cc LIBS hrc_model TIMEOUT 120)
+hrc_test(model_now_test SOURCES now_test.cc LIBS hrc_model TIMEOUT 120)
 
 hrc_fuzz(model_fuzz SOURCES model_fuzz.cc LIBS hrc_model)

@@ -6,6 +6,7 @@
 // descendants of state s are exactly the index range (s, end[s]).
 #pragma once
 
+#include <climits>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
@@ -41,14 +42,16 @@ struct Descriptor {
 struct FieldDef {
   std::string name;
   TypeInfo type;
+  bool optional = false;  // may be absent from the result/input (`optional: true`)
 };
 
 // Expressions: postfix code over an int32 stack. Operands read descriptors (state
-// values) or fields of the input being folded.
+// values), fields of the input being folded, or `now` (the input's virtual time in ms).
 enum class Opc : uint8_t {
   kConst,
   kDesc,
   kField,
+  kNow,
   kNot,
   kAnd,
   kOr,
@@ -84,6 +87,8 @@ struct Expr {
   TypeInfo type;
   std::vector<int32_t> reads_desc;   // sorted, unique
   std::vector<int32_t> reads_field;  // sorted, unique
+  uint64_t field_mask = 0;           // bit k: reads field k (k < 64)
+  bool reads_now = false;            // reads the atom `now`
   bool empty() const { return code.empty(); }
 };
 
@@ -209,20 +214,32 @@ class Model {
   int inputs_declared = 0;
 };
 
-// Expression evaluation over a state's descriptor values and the input's field values.
-int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields);
+// The atom `now`: the input's virtual time in whole milliseconds, rounded toward minus
+// infinity (floor, also for negative times), clamped to the int32 range.
+constexpr int32_t NowMs(int64_t vtime_ns) {
+  int64_t q = vtime_ns / 1000000;
+  if (vtime_ns % 1000000 < 0) --q;
+  return q < INT32_MIN ? INT32_MIN : q > INT32_MAX ? INT32_MAX : static_cast<int32_t>(q);
+}
+
+// Expression evaluation over a state's descriptor values, the input's field values and
+// the input's `now` (NowMs of its vtime). Int + and - saturate at the int32 range.
+int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields, int32_t now_ms);
 // Formats one value as text ("A, B" for sets) and as canonical JSON.
 std::string ValueText(const Model& m, const TypeInfo& t, int32_t v);
 void AppendValueJson(const Model& m, const TypeInfo& t, int32_t v, std::string* out);
 nlohmann::json ValueJson(const Model& m, const TypeInfo& t, int32_t v);
 // Fills a template / args with the values given.
 void FillText(const Model& m, const TextTemplate& t, const int32_t* values, const int32_t* fields,
-              std::string* out);
+              int32_t now_ms, std::string* out);
 void FillArgs(const Model& m, const ArgsTemplate& a, const int32_t* values, const int32_t* fields,
-              std::string* out);
+              int32_t now_ms, std::string* out);
 // Converts an input's JSON fields to values of the declared fields; error text on failure.
+// Fields the input has but the model does not declare are ignored. An `optional` field
+// that is absent gets value 0 and its bit in *absent (bit k = defs[k], k < 64); any other
+// absent field is an error. REQUIRES: defs.size() <= 64.
 bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nlohmann::json& in,
-                   int32_t* out, std::string* error);
+                   int32_t* out, uint64_t* absent, std::string* error);
 
 inline bool TestBit(const std::vector<uint64_t>& b, int32_t i) {
   return (b[static_cast<size_t>(i) >> 6] >> (i & 63)) & 1u;

@@ -1,7 +1,9 @@
 // daemon/model/explore.cc — explicit, bounded breadth-first exploration of a model's
 // reachable states (tests and `hrcctl model --explore`). Request and timer ids are
 // renumbered so two states that differ only in ids are one abstract state; deadlines and
-// timer times are zeroed (virtual time is not part of the abstraction).
+// timer times are zeroed (virtual time is not part of the abstraction). Every input is fed
+// at vtime 0, so the atom `now` is 0 throughout and a descriptor set from it stays 0: the
+// search stays finite (and is bounded by max_states in any case).
 #include <algorithm>
 #include <deque>
 #include <set>
@@ -28,11 +30,13 @@ void Normalise(State* s) {
   }
 }
 
-// Every combination of values of `defs`, as JSON objects (capped).
+// Every combination of values of `defs`, as JSON objects (capped); an optional field is
+// also left out.
 std::vector<nlohmann::json> FieldCombos(const Model& m, const std::vector<FieldDef>& defs) {
   std::vector<nlohmann::json> out{nlohmann::json::object()};
   for (const FieldDef& f : defs) {
     std::vector<nlohmann::json> next;
+    if (f.optional) next = out;
     for (int64_t v = f.type.min; v <= f.type.max; ++v) {
       for (const auto& base : out) {
         nlohmann::json j = base;
@@ -117,6 +121,7 @@ ExploreReport Explore(const Model& m, size_t max_states) {
     }
     for (Input& in : inputs) {
       in.seq = 1;
+      in.vtime_ns = 0;  // now == 0 (see the top of this file)
       State s = base;
       StepInPlace(m, &s, in, &r);
       if (r.ignored) continue;

@@ -11,7 +11,7 @@
 namespace hrc::model {
 namespace {
 
-enum class AK { kInt, kBool, kName, kField, kCount, kSetLit, kNot, kBin };
+enum class AK { kInt, kBool, kNow, kName, kField, kCount, kSetLit, kNot, kBin };
 struct Ast {
   AK kind = AK::kInt;
   int pos = 0;
@@ -238,6 +238,10 @@ struct Parser {
         n->ival = w == "true";
         return n;
       }
+      if (w == "now") {  // the input's virtual time in ms; a reserved name (loader.cc)
+        n->kind = AK::kNow;
+        return n;
+      }
       if (w == "count" && Eat("(")) {
         n->kind = AK::kCount;
         auto e = ParseOr();
@@ -321,6 +325,11 @@ struct Compiler {
         code->push_back({Opc::kConst, a.ival});
         *t = {VType::kBool, -1, 0, 1};
         return true;
+      case AK::kNow:
+        code->push_back({Opc::kNow, 0});
+        *t = {VType::kInt, -1, INT32_MIN, INT32_MAX};
+        ex->reads_now = true;
+        return true;
       case AK::kName: {
         auto it = sc.desc_by_name->find(a.name);
         if (it != sc.desc_by_name->end()) {
@@ -354,6 +363,7 @@ struct Compiler {
               code->push_back({Opc::kField, static_cast<int32_t>(k)});
               *t = (*sc.fields)[k].type;
               ex->reads_field.push_back(static_cast<int32_t>(k));
+              if (k < 64) ex->field_mask |= uint64_t{1} << k;
               return true;
             }
           }
@@ -437,7 +447,7 @@ struct Compiler {
   }
 
   static bool IsLeaf(const Ast& a) {
-    return a.kind == AK::kInt || a.kind == AK::kBool || a.kind == AK::kName ||
+    return a.kind == AK::kInt || a.kind == AK::kBool || a.kind == AK::kNow || a.kind == AK::kName ||
            a.kind == AK::kField || (a.kind == AK::kSetLit);
   }
   static bool IsSingle(const Ast& a) { return IsLeaf(*a.kids[0]) && IsLeaf(*a.kids[1]); }
@@ -551,6 +561,7 @@ int StackDepth(const std::vector<Instr>& code) {
       case Opc::kConst:
       case Opc::kDesc:
       case Opc::kField:
+      case Opc::kNow:
         ++d;
         break;
       case Opc::kNot:
@@ -563,6 +574,10 @@ int StackDepth(const std::vector<Instr>& code) {
     m = std::max(m, d);
   }
   return m;
+}
+
+int32_t Saturate(int64_t v) {
+  return v < INT32_MIN ? INT32_MIN : v > INT32_MAX ? INT32_MAX : static_cast<int32_t>(v);
 }
 
 void SortUnique(std::vector<int32_t>* v) {
@@ -625,7 +640,7 @@ bool CompileExpr(std::string_view text, const ExprScope& scope, const TypeInfo* 
   return true;
 }
 
-int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields) {
+int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields, int32_t now_ms) {
   int32_t st[40];
   int sp = 0;
   for (const Instr& in : e.code) {
@@ -638,6 +653,9 @@ int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields) {
         break;
       case Opc::kField:
         st[sp++] = fields ? fields[in.arg] : 0;
+        break;
+      case Opc::kNow:
+        st[sp++] = now_ms;
         break;
       case Opc::kNot:
         st[sp - 1] = !st[sp - 1];
@@ -677,10 +695,10 @@ int32_t Eval(const Expr& e, const int32_t* values, const int32_t* fields) {
             a = (static_cast<uint32_t>(b) >> a) & 1u;
             break;
           case Opc::kAddInt:
-            a = static_cast<int32_t>(int64_t{a} + b);
+            a = Saturate(int64_t{a} + b);
             break;
           case Opc::kSubInt:
-            a = static_cast<int32_t>(int64_t{a} - b);
+            a = Saturate(int64_t{a} - b);
             break;
           case Opc::kAddElem:
             a = a | static_cast<int32_t>(uint32_t{1} << b);

@@ -148,7 +148,8 @@ class Loader {
     ss << f.rdbuf();
     *text = ss.str();
     if (std::string at = FirstInvalidUtf8(*text); !at.empty()) {
-      Error(tf, "tasks_file " + path + ":" + at + ": this byte is not valid UTF-8; save it as UTF-8");
+      Error(tf,
+            "tasks_file " + path + ":" + at + ": this byte is not valid UTF-8; save it as UTF-8");
       return false;
     }
     YNode root;
@@ -419,11 +420,25 @@ class Loader {
         Error(values, "domain $tasks needs tasks_file:");
         return -1;
       }
-      for (const auto& t : tasks_) d.values.push_back(t.vars.at("id"));
+      for (const auto& t : tasks_) {
+        if (t.vars.at("id") == "now") {
+          Error(values, "domain " + name +
+                            ": a task id 'now' clashes with the atom now (the "
+                            "input's virtual time in ms); rename the task in the tasks file");
+          return -1;
+        }
+        d.values.push_back(t.vars.at("id"));
+      }
     } else if (values.is_seq() && !values.seq.empty()) {
       for (const YNode& v : values.seq) {
         if (!v.is_scalar() || !IsIdent(v.scalar)) {
           Error(v, "a domain value must be a name (letters, digits, _)");
+          return -1;
+        }
+        if (v.scalar == "now") {
+          Error(v, "domain " + name +
+                       ": 'now' is reserved (the atom now is the input's "
+                       "virtual time in ms); rename the value");
           return -1;
         }
         if (std::find(d.values.begin(), d.values.end(), v.scalar) != d.values.end()) {
@@ -466,8 +481,8 @@ class Loader {
       }
       try {
         int64_t a = std::stoll(mn->scalar), b = std::stoll(mx->scalar);
-        if (a > b || a < -1000000 || b > 1000000) {
-          Error(n, owner + ": int range must satisfy -1e6 <= min <= max <= 1e6");
+        if (a > b || a < -2000000000 || b > 2000000000) {
+          Error(n, owner + ": int range must satisfy -2e9 <= min <= max <= 2e9");
           return false;
         }
         *t = {VType::kInt, -1, static_cast<int32_t>(a), static_cast<int32_t>(b)};
@@ -581,10 +596,10 @@ class Loader {
       for (auto [k, v] : list) {
         const std::string& name = k->scalar;
         if (!IsIdent(name) || name == "result" || name == "true" || name == "false" ||
-            name == "count") {
+            name == "count" || name == "now") {
           Error(*k, "descriptor name '" + name +
                         "' must be an identifier other than result, "
-                        "true, false, count");
+                        "true, false, count, now (now is the input's virtual time in ms)");
           continue;
         }
         if (desc_by_name_.count(name)) {
@@ -652,6 +667,7 @@ class Loader {
                   Error(fk, "field name must be an identifier");
                   continue;
                 }
+                f.optional = Optional(fv, "result field " + f.name);
                 if (ParseType(fv, "result field " + f.name, &f.type)) a.result.push_back(f);
               }
             }
@@ -690,6 +706,7 @@ class Loader {
           for (const auto& [fk, fv] : fs->map) {
             FieldDef f;
             f.name = fk.scalar;
+            f.optional = Optional(fv, "field " + f.name);
             if (ParseType(fv, "field " + f.name, &f.type)) e.fields.push_back(f);
           }
         }
@@ -697,6 +714,17 @@ class Loader {
         ++m_->inputs_declared;
       }
     }
+  }
+
+  // `optional: true` in a field's type: the result/input may lack the field.
+  bool Optional(const YNode& n, const std::string& owner) {
+    const YNode* o = n.is_map() ? n.Find("optional") : nullptr;
+    if (!o) return false;
+    if (o->scalar != "true" && o->scalar != "false") {
+      Error(*o, owner + ": optional: is true or false");
+      return false;
+    }
+    return o->scalar == "true";
   }
 
   static ActionClass DefaultClass(const std::string& name) {
@@ -1100,6 +1128,8 @@ class Loader {
     return true;
   }
 
+  static std::string Marker(size_t k) { return "\"\\u0001HOLE" + std::to_string(k) + "\\u0001\""; }
+
   bool CompileArgs(const YNode* n, int32_t event, ArgsTemplate* a) {
     nlohmann::json j = nlohmann::json::object();
     if (n && !ArgsToJson(*n, event, &j, &a->holes)) return false;
@@ -1110,15 +1140,26 @@ class Loader {
       Error(*n, "args contain text that is not valid UTF-8; write the model file in UTF-8");
       return false;
     }
-    // Split at "\u0001HOLEk\u0001" (nlohmann escapes \x01 as \u0001).
-    size_t pos = 0;
+    // Split at "\u0001HOLEk\u0001" (nlohmann escapes \x01 as \u0001). The holes are
+    // numbered in YAML order but dump() sorts keys: order them by position in the text.
+    std::vector<std::pair<size_t, size_t>> at;  // (position, hole)
     for (size_t k = 0; k < a->holes.size(); ++k) {
-      std::string marker = "\"\\u0001HOLE" + std::to_string(k) + "\\u0001\"";
-      size_t at = text.find(marker, pos);
-      if (at == std::string::npos) return false;
-      a->pieces.push_back(text.substr(pos, at - pos));
-      pos = at + marker.size();
+      size_t p = text.find(Marker(k));
+      if (p == std::string::npos) {
+        Error(*n, "internal: args hole " + std::to_string(k) + " not found; report this");
+        return false;
+      }
+      at.emplace_back(p, k);
     }
+    std::sort(at.begin(), at.end());
+    std::vector<ArgsHole> holes;
+    size_t pos = 0;
+    for (const auto& [p, k] : at) {
+      a->pieces.push_back(text.substr(pos, p - pos));
+      pos = p + Marker(k).size();
+      holes.push_back(std::move(a->holes[k]));
+    }
+    a->holes = std::move(holes);
     a->pieces.push_back(text.substr(pos));
     return true;
   }
@@ -1387,7 +1428,7 @@ class Loader {
 
   struct Var {
     bool field;
-    int32_t index;
+    int32_t index;  // descriptor or field; -1: the atom now (cur indexes now_samples)
     TypeInfo type;
   };
 
@@ -1424,6 +1465,40 @@ class Loader {
     }
   }
 
+  // A transition's outputs may read an optional field only if its guard reads it too: a
+  // guard reading an absent field does not hold, so the field is present when taken.
+  void CheckOptionalReads() {
+    for (const Transition& t : m_->transitions) {
+      if (t.kind != TransKind::kOn || t.event < 0) continue;
+      const auto& defs = m_->events[t.event].fields;
+      uint64_t optional = 0;
+      for (size_t k = 0; k < defs.size() && k < 64; ++k) {
+        if (defs[k].optional) optional |= uint64_t{1} << k;
+      }
+      if (!optional) continue;
+      uint64_t reads = 0;
+      for (const Op& op : t.ops) {
+        if (op.kind == OpKind::kSet) reads |= op.expr.field_mask;
+        if (op.kind == OpKind::kSay) {
+          for (const TextPart& p : m_->texts[op.index].parts) reads |= p.expr.field_mask;
+        }
+        if (op.kind == OpKind::kInvoke) {
+          for (const ArgsHole& h : m_->invokes[op.index].args.holes) reads |= h.expr.field_mask;
+        }
+      }
+      uint64_t bad = reads & optional & ~t.guard.field_mask;
+      if (!bad) continue;
+      const std::string& f = defs[static_cast<size_t>(__builtin_ctzll(bad))].name;
+      Error(t.line, t.col,
+            "the outputs of this transition read result." + f +
+                ", which is optional, but its guard does not; read it in the guard (e.g. "
+                "result." +
+                f +
+                " == VALUE && ...) so that it is present when the transition "
+                "is taken");
+    }
+  }
+
   static uint64_t DomainCount(const TypeInfo& t) {
     return static_cast<uint64_t>(int64_t{t.max} - t.min + 1);
   }
@@ -1446,7 +1521,24 @@ class Loader {
     uint64_t combos = 1;
     for (int32_t d : ds) vars.push_back({false, d, m_->descriptors[d].type});
     for (int32_t f : fs) vars.push_back({true, f, m_->events[a.event].fields[f].type});
+    // `now` ranges over all of int32: it is sampled at 0, +-1, the int32 bounds and every
+    // constant of the two guards +-1 (exact for comparisons of now with constants).
+    std::vector<int32_t> now_samples;
+    if (a.guard.reads_now || b.guard.reads_now) {
+      std::set<int64_t> pts{INT32_MIN, -1, 0, 1, INT32_MAX};
+      for (const Expr* e : {&a.guard, &b.guard}) {
+        for (const Instr& in : e->code) {
+          if (in.op != Opc::kConst) continue;
+          for (int64_t d = -1; d <= 1; ++d)
+            pts.insert(std::clamp<int64_t>(int64_t{in.arg} + d, INT32_MIN, INT32_MAX));
+        }
+      }
+      now_samples.assign(pts.begin(), pts.end());
+      vars.push_back(
+          {false, -1, {VType::kInt, -1, 0, static_cast<int32_t>(now_samples.size()) - 1}});
+    }
     for (Var& v : vars) {
+      if (v.index < 0) continue;
       // A pinned variable can only take its pinned value where both guards hold.
       for (const Expr* e : {&a.guard, &b.guard}) {
         for (const Pin& p : e->pins) {
@@ -1470,17 +1562,24 @@ class Loader {
     std::vector<int32_t> cur(vars.size());
     for (size_t k = 0; k < vars.size(); ++k) cur[k] = vars[k].type.min;
     for (uint64_t n = 0; n < combos; ++n) {
+      int32_t now = 0;
       for (size_t k = 0; k < vars.size(); ++k) {
-        (vars[k].field ? *fields : *values)[vars[k].index] = cur[k];
+        if (vars[k].index < 0) {
+          now = now_samples[cur[k]];
+        } else {
+          (vars[k].field ? *fields : *values)[vars[k].index] = cur[k];
+        }
       }
-      if (Eval(a.guard, values->data(), fields->data()) &&
-          Eval(b.guard, values->data(), fields->data())) {
+      if (Eval(a.guard, values->data(), fields->data(), now) &&
+          Eval(b.guard, values->data(), fields->data(), now)) {
         std::string when;
         for (size_t k = 0; k < vars.size(); ++k) {
           when += (when.empty() ? "" : ", ") +
-                  (vars[k].field ? "result." + m_->events[a.event].fields[vars[k].index].name
-                                 : m_->descriptors[vars[k].index].name) +
-                  "=" + ValueText(*m_, vars[k].type, cur[k]);
+                  (vars[k].index < 0 ? "now=" + std::to_string(now)
+                   : vars[k].field   ? "result." + m_->events[a.event].fields[vars[k].index].name +
+                                         "=" + ValueText(*m_, vars[k].type, cur[k])
+                                   : m_->descriptors[vars[k].index].name + "=" +
+                                         ValueText(*m_, vars[k].type, cur[k]));
         }
         Error(b.line, b.col,
               "this transition and the one at line " + std::to_string(a.line) +
@@ -1641,6 +1740,7 @@ class Loader {
     for (size_t i = 1; i < m_->states.size(); ++i) CompileState(static_cast<int32_t>(i));
     if (!errs_.empty()) return;
     CheckElseAndOverlap();
+    CheckOptionalReads();
     CheckReachability();
     m_->bitset_words = static_cast<int32_t>((m_->states.size() + 63) / 64);
     if (const YNode* ms = root.Find("max_microsteps")) {

@@ -18,25 +18,32 @@ constexpr int kMaxFields = 64;
 
 struct Ctx {
   Ctx(const Model& model, State& state, StepResult& result, const Input& input)
-      : m(model), s(state), out(result), in(input) {}
+      : m(model), s(state), out(result), in(input), now(NowMs(input.vtime_ns)) {}
   const Model& m;
   State& s;
   StepResult& out;
   const Input& in;
+  const int32_t now;    // the atom `now`, read from the input only
+  uint64_t absent = 0;  // optional fields the input being folded does not have
   uint32_t next = 0;
   std::vector<int32_t> queue;  // internal events, FIFO
   size_t queue_head = 0;
 
   RequestId NextId() { return RequestId{in.seq, next++}; }
 
+  // A guard that reads an absent optional field does not hold.
+  bool Holds(const Expr& g, const int32_t* fields) const {
+    if (g.field_mask & absent) return false;
+    return g.empty() || Eval(g, s.values.data(), fields, now) != 0;
+  }
   bool GuardHolds(const Transition& t, const int32_t* fields) const {
     if (t.is_else) {
       for (int32_t o : t.else_of) {
-        if (Eval(m.transitions[o].guard, s.values.data(), fields)) return false;
+        if (Holds(m.transitions[o].guard, fields)) return false;
       }
       return true;
     }
-    return t.guard.empty() || Eval(t.guard, s.values.data(), fields) != 0;
+    return Holds(t.guard, fields);
   }
 
   // Innermost-first selection over the active atomic states in [lo, hi), document order.
@@ -88,13 +95,13 @@ struct Ctx {
         case OpKind::kSay: {
           Message msg;
           msg.id = NextId();
-          FillText(m, m.texts[op.index], s.values.data(), fields, &msg.text);
+          FillText(m, m.texts[op.index], s.values.data(), fields, now, &msg.text);
           out.messages.push_back(std::move(msg));
           break;
         }
         case OpKind::kSet: {
           const TypeInfo& t = m.descriptors[op.index].type;
-          int32_t v = Eval(op.expr, s.values.data(), fields);
+          int32_t v = Eval(op.expr, s.values.data(), fields, now);
           if (t.t == VType::kInt) v = std::clamp(v, t.min, t.max);
           if (t.t == VType::kSet) v &= t.max;
           s.values[op.index] = v;
@@ -105,7 +112,7 @@ struct Ctx {
           ActionRequest r;
           r.id = NextId();
           r.action = m.actions[iv.action].name;
-          FillArgs(m, iv.args, s.values.data(), fields, &r.args_json);
+          FillArgs(m, iv.args, s.values.data(), fields, now, &r.args_json);
           r.deadline_vtime_ns = in.vtime_ns + iv.deadline_ns;
           Pending p{r.id, op.index, iv.owner, r.deadline_vtime_ns};
           auto pos =
@@ -374,14 +381,14 @@ nlohmann::json ValueJson(const Model& m, const TypeInfo& t, int32_t v) {
 }
 
 void FillText(const Model& m, const TextTemplate& t, const int32_t* values, const int32_t* fields,
-              std::string* out) {
+              int32_t now_ms, std::string* out) {
   out->clear();
   for (const TextPart& p : t.parts) {
     if (p.expr.empty()) {
       *out += p.literal;
       continue;
     }
-    int32_t v = Eval(p.expr, values, fields);
+    int32_t v = Eval(p.expr, values, fields, now_ms);
     TypeInfo ty = p.expr.type;
     std::string text;
     bool have_text = false;
@@ -417,7 +424,7 @@ void FillText(const Model& m, const TextTemplate& t, const int32_t* values, cons
 }
 
 void FillArgs(const Model& m, const ArgsTemplate& a, const int32_t* values, const int32_t* fields,
-              std::string* out) {
+              int32_t now_ms, std::string* out) {
   out->clear();
   for (size_t i = 0; i < a.pieces.size(); ++i) {
     *out += a.pieces[i];
@@ -435,13 +442,14 @@ void FillArgs(const Model& m, const ArgsTemplate& a, const int32_t* values, cons
       }
       *out += '}';
     } else {
-      AppendValueJson(m, h.expr.type, Eval(h.expr, values, fields), out);
+      AppendValueJson(m, h.expr.type, Eval(h.expr, values, fields, now_ms), out);
     }
   }
 }
 
 bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nlohmann::json& in,
-                   int32_t* out, std::string* error) {
+                   int32_t* out, uint64_t* absent, std::string* error) {
+  *absent = 0;
   for (size_t i = 0; i < defs.size(); ++i) {
     const FieldDef& f = defs[i];
     const nlohmann::json* v = nullptr;
@@ -450,6 +458,11 @@ bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nloh
       if (it != in.end()) v = &*it;
     }
     if (!v) {
+      if (f.optional && i < 64) {
+        out[i] = 0;
+        *absent |= uint64_t{1} << i;
+        continue;
+      }
       *error = "field '" + f.name + "' is missing";
       return false;
     }
@@ -569,7 +582,7 @@ void StepInPlace(const Model& m, State* state, const Input& in, StepResult* out)
       const EventDef& ev = m.events[iv.event];
       std::string err;
       if (ev.fields.size() > kMaxFields) return Ignore(out, "too many result fields");
-      if (!ConvertFields(m, ev.fields, in.fields, fields.data(), &err)) {
+      if (!ConvertFields(m, ev.fields, in.fields, fields.data(), &c.absent, &err)) {
         return Ignore(out, "result of " + m.actions[iv.action].name + " (request " +
                                ToString(in.request_id) + "): " + err);
       }
@@ -622,7 +635,7 @@ void StepInPlace(const Model& m, State* state, const Input& in, StepResult* out)
       }
       std::string err;
       if (ev.fields.size() > kMaxFields) return Ignore(out, "too many input fields");
-      if (!ConvertFields(m, ev.fields, in.fields, fields.data(), &err)) {
+      if (!ConvertFields(m, ev.fields, in.fields, fields.data(), &c.absent, &err)) {
         return Ignore(out, "input '" + in.name + "': " + err);
       }
       int n = c.Select(e->second, fields.data(), 0, static_cast<int32_t>(m.states.size()), &sel);

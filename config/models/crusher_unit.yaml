@@ -15,14 +15,23 @@ tasks_file: ../cells/crusher/tasks.yaml
 domains:
   task: $tasks                       # T1 ... T28 from the tasks file
   task_status: [pending, human, robot, done]
+  agent_or_none: [none, human, robot]
   decision: [start, wait, none]
 
+# Per task: its status (group status), who took it (by), and the virtual time in ms it
+# was assigned (started) and done (ended), all sent with every allocation request.
 descriptors:
   - for_each: task
     in: tasks
     items:
       - {id: "status_${task.id}", type: enum, of: task_status, initial: pending, group: status,
          doc: "${task.name}"}
+      - {id: "by_${task.id}", type: enum, of: agent_or_none, initial: none, group: by,
+         doc: "who took ${task.id}"}
+      - {id: "started_${task.id}", type: int, min: 0, max: 2000000000, group: started,
+         doc: "virtual time (ms) ${task.id} was assigned; 0 until then"}
+      - {id: "ended_${task.id}", type: int, min: 0, max: 2000000000, group: ended,
+         doc: "virtual time (ms) ${task.id} was done; 0 until then"}
 
 inputs:
   start_signal: {kind: operator, doc: "launches the assembly (Fig. 1 start_signal)"}
@@ -33,9 +42,11 @@ actions:
     class: allocation
     deadline: 10s
     doc: "task allocator (Fig. 3): answers the asking agent with start TASK, wait or none"
+    # The fields the guards read; any other field of the result (the plugin's agent,
+    # policy, request, answer) is ignored. task comes only with decision start.
     result:
       decision: {type: enum, of: decision}
-      task: {type: enum, of: task}
+      task: {type: enum, of: task, optional: true}
   motion.move_to_object: {class: manipulation, deadline: 60s}
   motion.grasp: {class: manipulation, deadline: 30s}
   motion.move_to_target: {class: manipulation, deadline: 60s}
@@ -68,7 +79,8 @@ states:
             doc: "Task selector + allocator for the worker: ask which ready task is theirs."
             entry:
               - invoke: allocation.allocate
-                args: {agent: human, status: "$group:status"}
+                args: {agent: human, now: $now, status: "$group:status", by: "$group:by",
+                       started: "$group:started", ended: "$group:ended"}
                 on_failure: {target: waiting}
                 on_timeout: {target: waiting}
             transitions:
@@ -81,7 +93,8 @@ states:
                     guard: "result.decision == start && result.task == ${task.id} && status_${task.id} == pending && ${task.after_all:status_% == done}"
                     target: "instructing_${task.id}"
                     do:
-                      - set: {"status_${task.id}": human}
+                      - set: {"status_${task.id}": human, "by_${task.id}": human,
+                              "started_${task.id}": now}
                       - say: "${task.instruction}"
               - on: allocation.allocate
                 guard: "result.decision == wait"
@@ -109,7 +122,7 @@ states:
                   - on: task_done
                     target: selecting
                     do:
-                      - set: {"status_${task.id}": done}
+                      - set: {"status_${task.id}": done, "ended_${task.id}": now}
                       - raise: task_finished
           - id: finished
             final: true
@@ -122,7 +135,8 @@ states:
             doc: "Task selector + allocator for the robot."
             entry:
               - invoke: allocation.allocate
-                args: {agent: robot, status: "$group:status"}
+                args: {agent: robot, now: $now, status: "$group:status", by: "$group:by",
+                       started: "$group:started", ended: "$group:ended"}
                 on_failure: {target: waiting}
                 on_timeout: {target: waiting}
             transitions:
@@ -135,7 +149,8 @@ states:
                     guard: "result.decision == start && result.task == ${task.id} && !${task.human_only} && status_${task.id} == pending && ${task.after_all:status_% == done}"
                     target: "exec_${task.id}"
                     do:
-                      - set: {"status_${task.id}": robot}
+                      - set: {"status_${task.id}": robot, "by_${task.id}": robot,
+                              "started_${task.id}": now}
                       - say: "I will do ${task.id}: ${task.name}."
               - on: allocation.allocate
                 guard: "result.decision == wait"
@@ -161,7 +176,7 @@ states:
                   - on: done
                     target: selecting
                     do:
-                      - set: {"status_${task.id}": done}
+                      - set: {"status_${task.id}": done, "ended_${task.id}": now}
                       - raise: task_finished
                 states:
                   - for_each: step

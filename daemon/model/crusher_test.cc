@@ -2,6 +2,8 @@
 // allocation (paper 001): the model reads its tasks from config/cells/crusher/tasks.yaml,
 // completes all 28 tasks respecting the precedence, runs the shaft and motor branches at
 // the same time, and rejects a decision answering an out-of-date request by request id.
+// The allocation results carry the plugin's extra fields (agent, policy, request, answer)
+// and no task with wait/none; by_/started_/ended_ record who did each task and when.
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
@@ -77,13 +79,27 @@ class CrusherRun {
     return r_;
   }
 
+  // A result as the allocation plugin records it: decision, task (start only) and the
+  // fields the model does not read (agent, policy, request, answer).
+  static Input Result(const ActionRequest& q, const std::string& decision,
+                      const std::string& task) {
+    nlohmann::json args = nlohmann::json::parse(q.args_json);
+    Input in;
+    in.kind = InputKind::kActionResult;
+    in.request_id = q.id;
+    in.fields = {{"decision", decision},
+                 {"agent", args["agent"]},
+                 {"policy", "greedy"},
+                 {"request", {{"agent", args["agent"]}, {"now", args["now"]}}},
+                 {"answer", {{"starts", nlohmann::json::array()}, {"reason", "scripted"}}}};
+    if (!task.empty()) in.fields["task"] = task;
+    return in;
+  }
+
   // The scripted allocator: the first ready task the script gives to the asking agent.
   Input Allocate(const ActionRequest& q) {
     nlohmann::json args = nlohmann::json::parse(q.args_json);
     std::string agent = args["agent"];
-    Input in;
-    in.kind = InputKind::kActionResult;
-    in.request_id = q.id;
     bool any_left = false;
     for (const auto& t : tasks_) {
       std::string st = args["status"]["status_" + t.id];
@@ -91,13 +107,9 @@ class CrusherRun {
       any_left = true;
       bool ready = true;
       for (const auto& p : t.after) ready = ready && args["status"]["status_" + p] == "done";
-      if (ready) {
-        in.fields = {{"decision", "start"}, {"task", t.id}};
-        return in;
-      }
+      if (ready) return Result(q, "start", t.id);
     }
-    in.fields = {{"decision", any_left ? "wait" : "none"}, {"task", "T1"}};
-    return in;
+    return Result(q, any_left ? "wait" : "none", "");
   }
 
   bool Run(int max_inputs) {
@@ -214,7 +226,7 @@ TEST(CrusherModel, LoadsFromTheTasksFile) {
   auto tasks = ReadTasks();
   ASSERT_EQ(tasks.size(), 28u);
   ModelSummary s = Summarize(*m);
-  EXPECT_EQ(s.descriptors, 28);  // one status per task of the file
+  EXPECT_EQ(s.descriptors, 4 * 28);  // status_, by_, started_, ended_ per task of the file
   nlohmann::json j = ModelToJson(*m);
   EXPECT_EQ(j["domains"]["task"].size(), 28u);
   std::set<std::string> ids;
@@ -240,7 +252,15 @@ TEST(CrusherModel, ScriptedAllocationCompletesAll28TasksInParallelBranches) {
   ASSERT_TRUE(finished);
   EXPECT_EQ(run.started_order_.size(), 28u);
   nlohmann::json d = StateToJson(*m, run.s_)["descriptors"];
-  for (const auto& [k, v] : d.items()) EXPECT_EQ(v, "done") << k;
+  for (const auto& t : ReadTasks()) {
+    EXPECT_EQ(d["status_" + t.id], "done") << t.id;
+    EXPECT_EQ(d["by_" + t.id], run.script_[t.id]) << t.id;
+    // Every input is one virtual second later (Feed), so times are distinct multiples
+    // of 1000 ms and a task ends after it starts.
+    EXPECT_GT(d["started_" + t.id].get<int>(), 0) << t.id;
+    EXPECT_EQ(d["started_" + t.id].get<int>() % 1000, 0) << t.id;
+    EXPECT_GT(d["ended_" + t.id], d["started_" + t.id]) << t.id;
+  }
   EXPECT_TRUE(run.parallel_branches_) << "shaft and motor tasks never ran at the same time";
   EXPECT_EQ(ActiveStates(*m, run.s_), std::vector<std::string>{"done"});
 }
@@ -305,6 +325,123 @@ TEST(CrusherModel, DecisionForAnOutOfDateRequestIsRejected) {
   ASSERT_FALSE(w.ignored) << w.reason;
   ASSERT_EQ(w.taken.size(), 1u);
   EXPECT_NE(std::string(StateName(*m, w.taken[0].to)).find("waiting"), std::string::npos);
+}
+
+// The args of an allocation request: agent, now and the four groups, by task.
+nlohmann::json ExpectedArgs(const std::vector<TaskInfo>& tasks, const std::string& agent, int now,
+                            const std::map<std::string, nlohmann::json>& changed) {
+  nlohmann::json j = {{"agent", agent}, {"now", now}};
+  for (const auto& t : tasks) {
+    j["status"]["status_" + t.id] = "pending";
+    j["by"]["by_" + t.id] = "none";
+    j["started"]["started_" + t.id] = 0;
+    j["ended"]["ended_" + t.id] = 0;
+  }
+  for (const auto& [name, value] : changed) {
+    std::string group = name.substr(0, name.find('_'));
+    j[group][name] = value;
+  }
+  return j;
+}
+
+TEST(CrusherModel, AllocationArgsCarryWhoDidWhatAndWhen) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  auto tasks = ReadTasks();
+  // The robot's task: the first one without predecessors that the robot may do, not T1.
+  std::string rt;
+  for (const auto& t : tasks) {
+    if (rt.empty() && t.id != "T1" && t.after.empty() && !t.human_only) rt = t.id;
+  }
+  ASSERT_FALSE(rt.empty());
+  CrusherRun run(*m, tasks);
+  Input start;
+  start.kind = InputKind::kStart;
+  run.Feed(start);  // vtime 1 s
+  Input sig;
+  sig.kind = InputKind::kOperator;
+  sig.name = "start_signal";
+  StepResult r = run.Feed(sig);  // vtime 2 s
+  ASSERT_EQ(r.requests.size(), 2u);
+  ActionRequest human = r.requests[0], robot = r.requests[1];
+  if (human.args_json.find("\"human\"") == std::string::npos) std::swap(human, robot);
+  EXPECT_EQ(nlohmann::json::parse(human.args_json), ExpectedArgs(tasks, "human", 2000, {}));
+  EXPECT_EQ(nlohmann::json::parse(robot.args_json), ExpectedArgs(tasks, "robot", 2000, {}));
+  EXPECT_EQ(human.args_json, ExpectedArgs(tasks, "human", 2000, {}).dump());  // canonical
+
+  // The worker takes T1 at 3 s, the robot takes rt at 4 s.
+  const StepResult& h = run.Feed(CrusherRun::Result(human, "start", "T1"));
+  ASSERT_FALSE(h.ignored) << h.reason;
+  const StepResult& g = run.Feed(CrusherRun::Result(robot, "start", rt));
+  ASSERT_FALSE(g.ignored) << g.reason;
+  nlohmann::json d = StateToJson(*m, run.s_)["descriptors"];
+  EXPECT_EQ(d["status_T1"], "human");
+  EXPECT_EQ(d["by_T1"], "human");
+  EXPECT_EQ(d["started_T1"], 3000);
+  EXPECT_EQ(d["ended_T1"], 0);
+  EXPECT_EQ(d["status_" + rt], "robot");
+  EXPECT_EQ(d["by_" + rt], "robot");
+  EXPECT_EQ(d["started_" + rt], 4000);
+  EXPECT_EQ(d["ended_" + rt], 0);
+
+  // The robot's elementary tasks succeed one per second until it asks again.
+  ActionRequest next;
+  for (int i = 0; i < 20 && next.action.empty(); ++i) {
+    ASSERT_EQ(run.outstanding_.size(), 1u);
+    ActionRequest q = run.outstanding_.begin()->second;
+    ASSERT_EQ(q.action.rfind("motion.", 0), 0u) << q.action;
+    Input ok;
+    ok.kind = InputKind::kActionResult;
+    ok.request_id = q.id;
+    ok.fields = nlohmann::json::object();
+    const StepResult& s = run.Feed(ok);
+    ASSERT_FALSE(s.ignored) << s.reason;
+    for (const auto& req : s.requests) {
+      if (req.action == "allocation.allocate") next = req;
+    }
+  }
+  ASSERT_EQ(next.action, "allocation.allocate");
+  int ended = static_cast<int>(run.vtime_ / 1000000);
+  EXPECT_EQ(nlohmann::json::parse(next.args_json), ExpectedArgs(tasks, "robot", ended,
+                                                                {{"status_T1", "human"},
+                                                                 {"by_T1", "human"},
+                                                                 {"started_T1", 3000},
+                                                                 {"status_" + rt, "done"},
+                                                                 {"by_" + rt, "robot"},
+                                                                 {"started_" + rt, 4000},
+                                                                 {"ended_" + rt, ended}}));
+
+  // A wait without task (plus the plugin's extra fields) is taken: the robot waits.
+  const StepResult& w = run.Feed(CrusherRun::Result(next, "wait", ""));
+  ASSERT_FALSE(w.ignored) << w.reason;
+  EXPECT_EQ(StateName(*m, w.taken.at(0).to), "assembly.robot.waiting");
+
+  // The worker presses done: T1 ends now, and both regions ask again with it.
+  Input done;
+  done.kind = InputKind::kHumanSignal;
+  done.name = "task_done";
+  const StepResult& f = run.Feed(done);
+  ASSERT_FALSE(f.ignored) << f.reason;
+  int t1_end = static_cast<int>(run.vtime_ / 1000000);
+  ASSERT_EQ(f.requests.size(), 2u);
+  const std::vector<ActionRequest> asks = f.requests;  // f is overwritten by the next Feed
+  std::map<std::string, nlohmann::json> changed = {
+      {"status_T1", "done"},   {"by_T1", "human"},       {"started_T1", 3000},
+      {"ended_T1", t1_end},    {"status_" + rt, "done"}, {"by_" + rt, "robot"},
+      {"started_" + rt, 4000}, {"ended_" + rt, ended}};
+  for (const auto& q : asks) {
+    std::string agent = nlohmann::json::parse(q.args_json)["agent"];
+    EXPECT_EQ(nlohmann::json::parse(q.args_json), ExpectedArgs(tasks, agent, t1_end, changed))
+        << agent;
+  }
+  // A none without task ends the asking region.
+  const StepResult& n = run.Feed(CrusherRun::Result(asks[0], "none", ""));
+  ASSERT_FALSE(n.ignored) << n.reason;
+  EXPECT_NE(std::string(StateName(*m, n.taken.at(0).to)).find(".finished"), std::string::npos);
+  // A start without task is not a usable decision: the else branch (waiting).
+  const StepResult& e = run.Feed(CrusherRun::Result(asks[1], "start", ""));
+  ASSERT_FALSE(e.ignored) << e.reason;
+  EXPECT_NE(std::string(StateName(*m, e.taken.at(0).to)).find(".waiting"), std::string::npos);
 }
 
 }  // namespace

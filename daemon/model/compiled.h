@@ -236,7 +236,7 @@ void FillArgs(const Model& m, const ArgsTemplate& a, const int32_t* values, cons
               int32_t now_ms, std::string* out);
 // Converts an input's JSON fields to values of the declared fields; error text on failure.
 // Fields the input has but the model does not declare are ignored. An `optional` field
-// that is absent gets value 0 and its bit in *absent (bit k = defs[k], k < 64); any other
+// that is absent (or null) gets value 0 and its bit in *absent (bit k = defs[k], k < 64); any other
 // absent field is an error. REQUIRES: defs.size() <= 64.
 bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nlohmann::json& in,
                    int32_t* out, uint64_t* absent, std::string* error);

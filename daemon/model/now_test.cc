@@ -241,6 +241,10 @@ TEST(OptionalField, AbsentFieldFailsOnlyTheGuardsReadingIt) {
   ASSERT_FALSE(w.ignored) << w.reason;
   ASSERT_EQ(w.taken.size(), 1u);
   EXPECT_EQ(StateName(*m, w.taken[0].to), "asking");
+  // An optional field that is null counts as absent.
+  const StepResult& z = run.Answer({{"verdict", "wait"}, {"item", nullptr}}, 6'500'000'000);
+  ASSERT_FALSE(z.ignored) << z.reason;
+  EXPECT_EQ(StateName(*m, z.taken.at(0).to), "asking");
   // start without item: the guard reading result.item does not hold, the else does.
   const StepResult& s = run.Answer({{"verdict", "start"}}, 7'000'000'000);
   ASSERT_FALSE(s.ignored) << s.reason;
@@ -261,6 +265,10 @@ TEST(OptionalField, RequiredFieldsAndBadValuesAreStillRefused) {
   const StepResult& missing = run.Answer({{"item", "Y"}}, 6'000'000'000);
   EXPECT_TRUE(missing.ignored);
   EXPECT_NE(missing.reason.find("field 'verdict' is missing"), std::string::npos) << missing.reason;
+  const StepResult& null = run.Answer({{"verdict", nullptr}}, 6'000'000'000);
+  EXPECT_TRUE(null.ignored);  // null is absent only for an optional field
+  EXPECT_NE(null.reason.find("field 'verdict' must be one of start, wait"), std::string::npos)
+      << null.reason;
   const StepResult& bad = run.Answer({{"verdict", "wait"}, {"item", "Z"}}, 6'000'000'000);
   EXPECT_TRUE(bad.ignored);  // present but not a value of item
   EXPECT_NE(bad.reason.find("field 'item' must be one of X, Y"), std::string::npos) << bad.reason;

@@ -457,7 +457,7 @@ bool ConvertFields(const Model& m, const std::vector<FieldDef>& defs, const nloh
       auto it = in.find(f.name);
       if (it != in.end()) v = &*it;
     }
-    if (!v) {
+    if (!v || (v->is_null() && f.optional)) {  // null = absent for an optional field
       if (f.optional && i < 64) {
         out[i] = 0;
         *absent |= uint64_t{1} << i;

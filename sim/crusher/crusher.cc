@@ -114,11 +114,19 @@ Result<SimConfig> ParseSimConfig(const json& section) {
                              " is outside [0, 0.9]");
     }
   }
+  if (section.contains("output")) {
+    c.output = section["output"].is_string() ? section["output"].get<std::string>() : "";
+    if (c.output != "stdout" && c.output != "stderr" && c.output != "none") {
+      return InvalidArgument("sim.crusher: output must be stdout, stderr or none, got " +
+                             section["output"].dump());
+    }
+  }
   for (const auto& [k, v] : section.items()) {
     (void)v;
-    if (k != "config_dir" && k != "cell" && k != "seed" && k != "spread" && k != "cell_dir") {
+    if (k != "config_dir" && k != "cell" && k != "seed" && k != "spread" && k != "output" &&
+        k != "cell_dir") {
       return InvalidArgument("sim.crusher: unknown config field '" + k +
-                             "' (known: config_dir, cell, seed, spread)");
+                             "' (known: config_dir, cell, seed, spread, output)");
     }
   }
   return c;

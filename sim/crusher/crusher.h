@@ -32,9 +32,11 @@ struct SimConfig {
   uint64_t seed = 1;             // Default: 1
   double spread = 0.15;          // factor uniform in [1 - spread, 1 + spread], 0 <= spread
                                  // <= 0.9. Default: 0.15
+  std::string output = "stdout";  // where the event lines go: stdout | stderr | none.
+                                  // Default: stdout (hrcd's log, beside the speech lines)
 };
 
-// Reads {config_dir, cell, seed, spread, cell_dir}; `cell_dir` is what the daemon adds.
+// Reads {config_dir, cell, seed, spread, output, cell_dir}; `cell_dir` is what the daemon adds.
 // kInvalidArgument naming the field on a wrong type or range.
 Result<SimConfig> ParseSimConfig(const nlohmann::json& section);
 

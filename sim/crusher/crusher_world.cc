@@ -10,9 +10,17 @@
 // scheduled time; Advance(t) completes / proposes what is due at t, at t. Resume
 // rebuilds the schedule from this world's own recorded events.
 //
+// Each event is printed as one line "[t=12.345s] world: ..." on the configured output
+// (stdout: hrcd's log, beside the speech plugin's "[t=...] robot says: ..." lines);
+// errors also go to host().Log. Logging never throws out of a hook: a host whose log
+// service throws (hrcd at 5bb028c: Core::OnHostNotice reads the int `level` as a string)
+// would otherwise drop the rest of an Advance or fail create().
+//
 // Thread: every hook runs on the core thread; the mutex guards the Sim because
 // StartAction and Cancel are [thread-safe] by ABI. Host calls are made without the lock.
+#include <cstdio>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -29,26 +37,36 @@ using hrc::crusher::Act;
 using hrc::crusher::Sim;
 using nlohmann::json;
 
-Sim MakeSim(std::string_view config_text) {
+// nullopt for an empty section: the cell has no `plugins: sim.crusher:` (hrcd loads every
+// plugin of its plugin directories, so this world is also loaded in other cells).
+std::optional<Sim> MakeSim(std::string_view config_text) {
   json cfg = json::parse(config_text, nullptr, false);
   if (cfg.is_discarded()) cfg = json::object();
+  if (cfg.is_object() && cfg.empty()) return std::nullopt;
   auto c = hrc::crusher::ParseSimConfig(cfg);
-  if (!c.ok()) throw std::runtime_error(c.status().message() + " (sim/crusher/README.md)");
-  auto cell = hrc::alloc::LoadCell(c->config_dir, c->cell);
-  if (!cell.ok()) {
-    throw std::runtime_error("sim.crusher: loading cell '" + c->cell + "' from config_dir " +
-                             c->config_dir + ": " + cell.status().message());
+  std::string error;
+  if (!c.ok()) {
+    error = c.status().message() + " (sim/crusher/README.md)";
+  } else if (auto cell = hrc::alloc::LoadCell(c->config_dir, c->cell); !cell.ok()) {
+    error = "sim.crusher: loading cell '" + c->cell + "' from config_dir " + c->config_dir +
+            ": " + cell.status().message();
+  } else {
+    return Sim(std::move(*cell), *c);
   }
-  return Sim(std::move(*cell), *c);
+  // Also on stderr: the SDK logs the exception through host().Log, which may not show it.
+  std::fprintf(stderr, "%s\n", error.c_str());
+  throw std::runtime_error(error);
 }
 
 class CrusherWorld final : public hrc::sdk::Plugin {
  public:
   explicit CrusherWorld(const hrc_host* h) : Plugin(h), sim_(MakeSim(host().Config())) {
-    host().Log(HRC_LOG_INFO, "sim.crusher: cell " + sim_.config().cell + " (" +
-                                 std::to_string(sim_.cell().tasks.size()) + " tasks), seed " +
-                                 std::to_string(sim_.config().seed) + ", spread " +
-                                 json(sim_.config().spread).dump());
+    if (!sim_) return;  // not configured in this cell: idle, fails any request
+    const std::string& o = sim_->config().output;
+    out_ = o == "stdout" ? stdout : o == "stderr" ? stderr : nullptr;
+    Print(0, "cell " + sim_->config().cell + " (" + std::to_string(sim_->cell().tasks.size()) +
+                 " tasks), seed " + std::to_string(sim_->config().seed) + ", spread " +
+                 json(sim_->config().spread).dump());
   }
   CrusherWorld(const CrusherWorld&) = delete;
   CrusherWorld& operator=(const CrusherWorld&) = delete;
@@ -57,46 +75,57 @@ class CrusherWorld final : public hrc::sdk::Plugin {
     json args = json::parse(r.args, nullptr, false);
     if (!args.is_object()) args = json::object();
     const hrc_vtime now = host().Now();
+    if (!sim_) {
+      host().Fail(r.id, "sim.crusher is not configured in this cell (no plugins: sim.crusher: "
+                  "section in the cell file)", now);
+      return;
+    }
     std::lock_guard<std::mutex> lock(mu_);
-    sim_.Start(r.id.seq, r.id.index, r.action, args, now);
+    sim_->Start(r.id.seq, r.id.index, r.action, args, now);
   }
 
   void Cancel(hrc_request_id id) override {
     std::lock_guard<std::mutex> lock(mu_);
-    sim_.Cancel(id.seq, id.index);
+    if (sim_) sim_->Cancel(id.seq, id.index);
   }
 
   void Deliver(std::string_view record) override {
+    if (!sim_) return;
     json j = json::parse(record, nullptr, false);
     const hrc_vtime t = j.is_object() ? j.value("vtime", hrc_vtime{0}) : 0;
     std::vector<Act> acts;
     {
       std::lock_guard<std::mutex> lock(mu_);
-      acts = sim_.Deliver(j);
+      acts = sim_->Deliver(j);
     }
     Do(acts, t);
   }
 
   std::optional<hrc_vtime> NextTime() override {
     std::lock_guard<std::mutex> lock(mu_);
-    return sim_.NextTime();
+    if (!sim_) return std::nullopt;
+    return sim_->NextTime();
   }
 
   void Advance(hrc_vtime t) override {
+    if (!sim_) return;
     std::vector<Act> acts;
     {
       std::lock_guard<std::mutex> lock(mu_);
-      acts = sim_.TakeDue(t);
+      acts = sim_->TakeDue(t);
     }
     Do(acts, t);
   }
 
   void Resume(hrc_vtime last_vtime, std::string_view own_events) override {
+    if (!sim_) return;
     json events = json::parse(own_events, nullptr, false);
-    std::lock_guard<std::mutex> lock(mu_);
-    sim_.Resume(last_vtime, events.is_discarded() ? json::array() : events);
-    host().Log(HRC_LOG_INFO, "sim.crusher: resumed at t=" + hrc::crusher::Seconds(last_vtime) +
-                                 " s from " + std::to_string(events.size()) + " own events");
+    if (!events.is_array()) events = json::array();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      sim_->Resume(last_vtime, events);
+    }
+    Print(last_vtime, "resumed from " + std::to_string(events.size()) + " own events");
   }
 
  private:
@@ -117,15 +146,29 @@ class CrusherWorld final : public hrc::sdk::Plugin {
         case Act::Kind::kLog:
           break;
       }
-      if (!a.note.empty()) {
-        host().Log(a.error ? HRC_LOG_ERROR : HRC_LOG_INFO,
-                   "t=" + hrc::crusher::Seconds(t) + " " + a.note);
+      if (!a.note.empty()) Print(t, a.note, a.error);
+    }
+  }
+
+  // One event line; an error also goes to the host's log. Never throws.
+  void Print(hrc_vtime t, const std::string& note, bool error = false) noexcept {
+    try {
+      const std::string line = "[t=" + hrc::crusher::Seconds(t) + "s] world: " +
+                               (error ? "ERROR " : "") + note;
+      if (out_ != nullptr) {
+        std::lock_guard<std::mutex> lock(out_mu_);
+        std::fprintf(out_, "%s\n", line.c_str());
+        std::fflush(out_);
       }
+      if (error) host().Log(HRC_LOG_ERROR, line);
+    } catch (...) {
     }
   }
 
   std::mutex mu_;
-  Sim sim_;  // guarded by mu_
+  std::optional<Sim> sim_;  // nullopt: not configured in this cell. Contents guarded by mu_
+  std::mutex out_mu_;
+  std::FILE* out_ = nullptr;  // not owned; stdout, stderr or none; writes under out_mu_
 };
 
 inline constexpr const char* kCrusherActions[] = {

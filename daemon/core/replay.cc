@@ -64,6 +64,27 @@ nlohmann::json StateJson(const model::Model& m, const model::State& s, uint64_t 
   return {{"seq", seq}, {"hash", model::StateHash(m, s)}, {"state", model::StateToJson(m, s)}};
 }
 
+namespace {
+
+std::map<std::string, PureRerun>& Registry() {
+  static std::map<std::string, PureRerun> r;  // function-local: safe from static initialisers
+  return r;
+}
+
+// A request of a re-runnable action, as its step record issued it.
+struct Issued {
+  std::string action;
+  nlohmann::json args;
+};
+
+}  // namespace
+
+void RegisterPureRerun(const std::string& action, PureRerun hook) {
+  Registry()[action] = std::move(hook);
+}
+
+std::map<std::string, PureRerun> RegisteredPureReruns() { return Registry(); }
+
 Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options) {
   ReplayReport rep;
   std::shared_ptr<const model::Model> what_if;
@@ -79,6 +100,7 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
   uint64_t expected_for = 0;
   nlohmann::json state_before;
   uint64_t state_seq = 0;
+  std::map<std::string, Issued> issued;  // request id "seq.index" -> action, args
 
   store::Record r;
   while (true) {
@@ -129,6 +151,36 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
         }
         auto e = InputFromJson(r.type, *payload, r.seq);
         if (!e.ok()) return e.status();
+        if (r.type == rt::kActionResult) {
+          auto is = issued.find(e->request.ToString());
+          if (is != issued.end()) {
+            const Issued req = std::move(is->second);
+            issued.erase(is);
+            auto hook = options.pure_reruns.find(req.action);
+            std::optional<nlohmann::json> again;
+            if (e->outcome == "ok" && hook != options.pure_reruns.end() && hook->second)
+              again = hook->second(req.action, req.args, e->result);
+            if (again) {
+              ++rep.reruns_checked;
+              std::string diff = FirstDifference(e->result, *again);
+              if (!diff.empty()) {
+                Divergence d;
+                d.seq = r.seq;
+                bool whole = diff.front() == '(';
+                d.field = whole ? "result" : "result." + diff;
+                d.recorded = whole ? e->result : e->result.value(diff, nlohmann::json());
+                d.recomputed = whole ? *again : again->value(diff, nlohmann::json());
+                d.state_before = StateJson(*m, state, state_seq);
+                d.message = "seq " + std::to_string(r.seq) + " (action_result of request " +
+                            e->request.ToString() + ", " + req.action +
+                            "): the recorded result differs from the plugin's re-run in '" +
+                            (whole ? std::string("result") : diff) + "'";
+                rep.divergence = d;
+                break;
+              }
+            }
+          }
+        }
         in = ToModelInput(*e, r.seq);
       }
       state_before = StateJson(*m, state, state_seq);
@@ -137,6 +189,16 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
       ++rep.inputs;
       expected = ToJson(s);
       expected_for = r.seq;
+      if (!options.pure_reruns.empty() && expected->contains("requests")) {
+        for (const auto& q : (*expected)["requests"]) {
+          if (!q.is_object() || !q.contains("id") || !q["id"].is_string()) continue;
+          std::string action = q.value("action", std::string());
+          if (!options.pure_reruns.count(action)) continue;
+          issued[q["id"].get<std::string>()] = {action, q.value("args", nlohmann::json())};
+        }
+        for (const auto& c : expected->value("requests_cancelled", nlohmann::json::array()))
+          if (c.is_string()) issued.erase(c.get<std::string>());
+      }
       rep.state_hash = s.state_hash;
     } else if (r.type == rt::kStep) {
       if (!expected) {

@@ -8,11 +8,17 @@
 // field in canonical encoding with the recorded one; the first divergence is
 // reported with its seq, both values and the state before it.
 //
+// Replay also re-runs pure plugins: for every ok action_result of a request whose
+// action has a PureRerun hook (found from the step record that issued the request id)
+// it compares the recorded result with the hook's; a difference is a divergence at the
+// action_result's seq, field "result.<first differing field>".
+//
 // Thread: pure functions; Replay reads through the callback it is given.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,11 +45,21 @@ StepRecord Fold(const model::Model& m, model::State* state, const model::Input& 
 // The published form of a state: {"seq", "hash", "state": StateToJson(...)}.
 nlohmann::json StateJson(const model::Model& m, const model::State& s, uint64_t seq);
 
-// A hook to re-run a pure plugin (allocation) on a recorded request and return
-// its answer, or nullopt when the action is not a pure plugin's. Replay diffs
-// the answer with the recorded result. Default: none (ALLOC's plugin plugs in).
+// A hook to re-run a pure plugin (allocation) on a recorded request: given the
+// request's action and args (from the step record that issued it) and the recorded
+// `result` of its ok action_result, it returns the result the plugin gives now, or
+// nullopt to skip this one. Replay compares the two in canonical encoding and reports
+// the first differing top-level field of `result` as a divergence at the
+// action_result's seq (field "result.<name>").
 using PureRerun = std::function<std::optional<nlohmann::json>(
-    const std::string& action, const nlohmann::json& args)>;
+    const std::string& action, const nlohmann::json& args, const nlohmann::json& recorded)>;
+
+// The process's hooks by action name. A part that is linked into an executable only
+// in some builds registers its hook from a static initialiser of its own file (hrcctl:
+// daemon/ctl/ctl_alloc.cc registers "allocation.allocate"); the core never names it.
+// Not thread-safe: register before main.
+void RegisterPureRerun(const std::string& action, PureRerun hook);
+std::map<std::string, PureRerun> RegisteredPureReruns();
 
 struct ReplayOptions {
   std::optional<uint64_t> until;           // stop after this seq and report the state
@@ -51,8 +67,9 @@ struct ReplayOptions {
   // `state_hash` (the canonical state encodes the model's hash, so every hash
   // differs); a divergence is then a difference in behaviour.
   std::string model_file;
-  PureRerun pure_rerun;                    // Default: none. NOT YET CALLED: reserved
-                                           // for the allocation plugin (issue 5)
+  // action -> hook, called for every ok action_result of a request of that action.
+  // Default: the registered hooks (RegisteredPureReruns()) when the options are made.
+  std::map<std::string, PureRerun> pure_reruns = RegisteredPureReruns();
 };
 
 struct Divergence {
@@ -68,6 +85,7 @@ struct ReplayReport {
   uint64_t records = 0;
   uint64_t inputs = 0;       // inputs and run starts folded
   uint64_t steps_checked = 0;
+  uint64_t reruns_checked = 0;  // action_results re-run through a PureRerun hook
   uint64_t last_seq = 0;
   uint64_t runs = 0;
   std::optional<Divergence> divergence;  // the first one; replay stops there

@@ -5,7 +5,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
 add_library(hrc_alloc STATIC
-  capability.cc cell.cc charts.cc decide.cc duration.cc exact.cc greedy_rule.cc
+  adapter.cc capability.cc cell.cc charts.cc decide.cc duration.cc exact.cc greedy_rule.cc
   instance.cc planner.cc sim.cc workload.cc)
 hrc_defaults(hrc_alloc)
 target_include_directories(hrc_alloc PUBLIC ${PROJECT_SOURCE_DIR})
@@ -17,14 +17,16 @@ if(COMMAND hrc_add_plugin)
   hrc_defaults(hrc_allocation)
 endif()
 
-# hrcctl capability | allocate | gantt | workload (daemon/ctl/ctl_alloc.cc).
-if(TARGET hrcctl)
+# hrcctl capability | allocate | gantt | workload | why | allocation summary
+# (daemon/ctl/ctl_alloc.cc; it reads logs and registers replay's re-run, so it needs the
+# whole core, which a full build has: hrcd is its marker).
+if(TARGET hrcctl AND TARGET hrcd)
   target_sources(hrcctl PRIVATE ${PROJECT_SOURCE_DIR}/daemon/ctl/ctl_alloc.cc)
   target_link_libraries(hrcctl PRIVATE hrc_alloc)
 endif()
 
 set(_alloc_tests)
-foreach(t capability workload decide planner sim)
+foreach(t adapter capability workload decide planner sim)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.cc)
     list(APPEND _alloc_tests ${t}_test.cc)
   endif()
@@ -40,4 +42,8 @@ if(TARGET hrc_allocation)
     target_compile_definitions(alloc_plugin_test PRIVATE
       HRC_ALLOCATION_SO="$<TARGET_FILE:hrc_allocation>")
   endif()
+endif()
+# replay's pure re-run of allocation.allocate on a hand-built log fragment (needs the core).
+if(TARGET hrcd)
+  hrc_test(alloc_replay_test SOURCES alloc_replay_test.cc LIBS hrc_alloc hrc_core TIMEOUT 60)
 endif()

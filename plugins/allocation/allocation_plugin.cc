@@ -1,26 +1,52 @@
 // plugins/allocation/allocation_plugin.cc — hrc_allocation.so, kind "hrc.allocation/1".
 //
-// Action `allocation.allocate`: args = the request JSON of docs/allocation.md, result =
-// the decision JSON. The answer is a pure function of the args (decide.h), computed on the
-// calling thread and completed at once at the host's current virtual time, so the core's
-// `replay --verify` can re-run any recorded request and diff the result. A request the
-// library rejects completes as a failure {"error": "<status>"}; nothing throws across the
-// line (the SDK also catches). No config section is read.
+// Action `allocation.allocate`, two forms of args (docs/allocation.md):
+//   - the full request JSON ("version"/"tasks" present): result = the decision JSON;
+//   - the model's short args {agent, now, status, by, started, ended}: the request is built
+//     from them and the cell (adapter.h), result = {decision, task?, agent, policy,
+//     request, answer}.
+// The answer is a pure function of the recorded request (decide.h), computed on the
+// calling thread and completed at once at the host's current virtual time, so
+// `hrcctl replay --verify` re-runs every recorded request and diffs the result. A request
+// the library rejects completes as a failure {"error": "<status>"}; nothing throws across
+// the line (the SDK also catches).
+//
+// Config section (read once, in the constructor; adapter.h lists the fields): without
+// `cell` (e.g. "{}" when the cell file has no section for this plugin) only the full form
+// works. A section that does not load (bad field, missing cell file) fails the plugin's
+// creation: the constructor throws, the SDK logs "plugin constructor failed: <message>"
+// and the host refuses to start ("create() returned NULL").
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 
 #include "hrc/plugin.hpp"
+#include "plugins/allocation/adapter.h"
 #include "plugins/allocation/decide.h"
 
 namespace {
 
 class Allocation final : public hrc::sdk::Plugin {
  public:
-  using Plugin::Plugin;
+  explicit Allocation(const hrc_host* h) : Plugin(h) {
+    nlohmann::json c = nlohmann::json::parse(host().Config(), nullptr, false);
+    if (c.is_discarded() || !c.is_object())
+      throw std::runtime_error("hrc.allocation.hfsm: the config section is not a JSON object");
+    if (!c.contains("cell") && !c.contains("config_dir")) return;  // full form only
+    auto s = hrc::alloc::SetupFromConfig(c);
+    if (!s.ok())
+      throw std::runtime_error("hrc.allocation.hfsm: plugins.hrc.allocation.hfsm in the cell file" +
+                               (c.contains("cell_dir") && c["cell_dir"].is_string()
+                                    ? " (in " + c["cell_dir"].get<std::string>() + ")"
+                                    : std::string()) +
+                               ": " + s.status().ToString());
+    setup_ = std::make_unique<const hrc::alloc::AllocSetup>(std::move(*s));
+  }
   Allocation(const Allocation&) = delete;
   Allocation& operator=(const Allocation&) = delete;
 
-  // [thread-safe]: no member state.
+  // [thread-safe]: setup_ is immutable after construction.
   void StartAction(const hrc::sdk::Request& r) override {
     if (r.action != "allocation.allocate") {
       host().Fail(r.id,
@@ -33,13 +59,16 @@ class Allocation final : public hrc::sdk::Plugin {
       host().Fail(r.id, "allocation.allocate: args are not JSON", host().Now());
       return;
     }
-    auto d = hrc::alloc::DecideJson(req);
+    auto d = hrc::alloc::Allocate(setup_.get(), req);
     if (!d.ok()) {
       host().Fail(r.id, d.status().ToString(), host().Now());
       return;
     }
     host().Complete(r.id, HRC_OUTCOME_OK, d->dump(), host().Now());
   }
+
+ private:
+  std::unique_ptr<const hrc::alloc::AllocSetup> setup_;  // null: no config section
 };
 
 constexpr const char* kActions[] = {"allocation.allocate", nullptr};

@@ -1,0 +1,446 @@
+// plugins/allocation/adapter.cc — short args -> Request, Decision -> agent (adapter.h).
+#include "plugins/allocation/adapter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "plugins/allocation/duration.h"
+
+namespace hrc::alloc {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kWhere = "allocation config";
+
+Status BadConfig(const std::string& field, const std::string& m) {
+  return InvalidArgument(std::string(kWhere) + ": field '" + field + "': " + m);
+}
+
+Result<double> ConfigNum(const json& c, const char* key, double dflt, double lo) {
+  if (!c.contains(key)) return dflt;
+  if (!c[key].is_number() || !std::isfinite(c[key].get<double>()))
+    return BadConfig(key, "expected a finite number");
+  double v = c[key].get<double>();
+  if (v < lo) return BadConfig(key, "must be >= " + std::to_string(lo));
+  return v;
+}
+
+Status BadArgs(const std::string& m) { return InvalidArgument("allocation.allocate args: " + m); }
+
+bool IsInt(const json& v) { return v.is_number_integer() || v.is_number_unsigned(); }
+
+}  // namespace
+
+namespace {
+
+// The section's own fields (everything but the cell files) into *s and *w.
+Status ApplyConfig(const json& c, AllocSetup* out, WorkloadParams* wout) {
+  if (!c.is_object()) return InvalidArgument(std::string(kWhere) + ": expected a map");
+  static const std::set<std::string> kKeys = {
+      "cell_dir",      "config_dir", "cell",        "agents", "policy", "e_limit",
+      "recovery_rate", "excess_cap", "rest_energy", "seed",   "budget", "learn_durations"};
+  for (auto it = c.begin(); it != c.end(); ++it)
+    if (!kKeys.count(it.key()))
+      return BadConfig(it.key(),
+                       "unknown key (known: config_dir, cell, agents, policy, e_limit, "
+                       "recovery_rate, excess_cap, rest_energy, seed, budget, learn_durations)");
+  AllocSetup& s = *out;
+  if (c.contains("policy")) {
+    if (!c["policy"].is_string())
+      return BadConfig("policy", "expected greedy, sequential or planned");
+    auto p = ParsePolicy(c["policy"].get<std::string>());
+    if (!p)
+      return BadConfig("policy", "'" + c["policy"].get<std::string>() +
+                                     "': expected greedy, sequential or planned");
+    s.policy = *p;
+  }
+  WorkloadParams& w = *wout;
+  {
+    auto l = ConfigNum(c, "e_limit", 0.4, -1e300);
+    auto r = ConfigNum(c, "recovery_rate", 0.5, 0);
+    auto x = ConfigNum(c, "excess_cap", 2.0, 0);
+    auto e = ConfigNum(c, "rest_energy", 0.0, 0);
+    for (auto* v : {&l, &r, &x, &e})
+      if (!v->ok()) return v->status();
+    w = {*l, *r, *x, *e};
+  }
+  if (c.contains("seed")) {
+    if (!IsInt(c["seed"]) || (c["seed"].is_number_integer() && c["seed"].get<int64_t>() < 0))
+      return BadConfig("seed", "expected a non-negative integer");
+    s.seed = c["seed"].get<uint64_t>();
+  }
+  if (c.contains("learn_durations")) {
+    if (!c["learn_durations"].is_boolean())
+      return BadConfig("learn_durations", "expected true or false");
+    s.learn_durations = c["learn_durations"].get<bool>();
+  }
+  if (c.contains("budget")) {
+    const json& b = c["budget"];
+    if (!b.is_object()) return BadConfig("budget", "expected {iterations, kick_after, kick_size}");
+    for (auto [key, field, lo, hi] : {std::tuple{"iterations", &s.budget.iterations, 0, 10'000'000},
+                                      std::tuple{"kick_after", &s.budget.kick_after, 1, 10'000'000},
+                                      std::tuple{"kick_size", &s.budget.kick_size, 0, 1000}}) {
+      if (!b.contains(key)) continue;
+      if (!b[key].is_number_integer() || b[key].get<int64_t>() < lo || b[key].get<int64_t>() > hi)
+        return BadConfig(
+            std::string("budget.") + key,
+            "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      *field = static_cast<int>(b[key].get<int64_t>());
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<AllocSetup> SetupFromInstance(Instance inst, const json& c) {
+  AllocSetup s;
+  HRC_RETURN_IF_ERROR(ApplyConfig(c, &s, &inst.workload));
+  HRC_RETURN_IF_ERROR(Validate(inst));
+  for (const auto& a : inst.agents) {
+    if (a.kind == AgentKind::kHuman && s.human_id.empty()) s.human_id = a.id;
+    if (a.kind == AgentKind::kRobot && s.robot_id.empty()) s.robot_id = a.id;
+  }
+  if (s.human_id.empty() || s.robot_id.empty())
+    return BadConfig("agents", "the cell needs one human and one robot agent");
+  s.instance = std::move(inst);
+  return s;
+}
+
+Result<AllocSetup> SetupFromConfig(const json& c) {
+  if (!c.is_object()) return InvalidArgument(std::string(kWhere) + ": expected a map");
+  if (!c.contains("cell") || !c["cell"].is_string() || c["cell"].get<std::string>().empty())
+    return BadConfig("cell",
+                     "missing: the cell name, e.g. cell: crusher "
+                     "(reads <config_dir>/cells/<cell>/tasks.yaml)");
+  std::string cfg_dir = "..";
+  if (c.contains("config_dir")) {
+    if (!c["config_dir"].is_string()) return BadConfig("config_dir", "expected a path");
+    cfg_dir = c["config_dir"].get<std::string>();
+  }
+  std::filesystem::path dir(cfg_dir);
+  if (dir.is_relative() && c.contains("cell_dir") && c["cell_dir"].is_string())
+    dir = std::filesystem::path(c["cell_dir"].get<std::string>()) / dir;
+  dir = dir.lexically_normal();
+  std::vector<std::string> agents = {"human", "panda"};
+  if (c.contains("agents")) {
+    if (!c["agents"].is_array() || c["agents"].empty())
+      return BadConfig("agents", "expected a list of agent ids");
+    agents.clear();
+    for (const auto& a : c["agents"]) {
+      if (!a.is_string()) return BadConfig("agents", "expected a list of agent ids");
+      agents.push_back(a.get<std::string>());
+    }
+  }
+  // Check the section's own fields before reading files, so a typo is named first.
+  {
+    AllocSetup probe;
+    WorkloadParams wp;
+    HRC_RETURN_IF_ERROR(ApplyConfig(c, &probe, &wp));
+  }
+  const std::string cell = c["cell"].get<std::string>();
+  auto loaded = LoadCell(dir.string(), cell, agents);
+  if (!loaded.ok())
+    return loaded.status().Prefixed(std::string(kWhere) + ": field 'config_dir' = " + dir.string() +
+                                    ", 'cell' = " + cell);
+  WorkloadParams wp;
+  auto inst = InstanceFromCell(*loaded, wp);
+  if (!inst.ok()) return inst.status().Prefixed(std::string(kWhere) + ": cell " + cell);
+  return SetupFromInstance(std::move(*inst), c);
+}
+
+bool IsFullRequest(const json& args) {
+  return args.is_object() && (args.contains("version") || args.contains("tasks"));
+}
+
+Result<ShortArgs> ParseShortArgs(const AllocSetup& s, const json& j) {
+  if (!j.is_object()) return BadArgs("expected a JSON object");
+  ShortArgs a;
+  if (!j.contains("agent") || !j["agent"].is_string() ||
+      (j["agent"] != "human" && j["agent"] != "robot"))
+    return BadArgs("agent: expected \"human\" or \"robot\"");
+  a.agent = j["agent"].get<std::string>();
+  if (!j.contains("now") || !IsInt(j["now"]) ||
+      (j["now"].is_number_integer() && j["now"].get<int64_t>() < 0))
+    return BadArgs("now: expected the virtual time in whole ms (the model's `now`, $now)");
+  a.now_ms = j["now"].get<int64_t>();
+  const std::vector<std::pair<const char*, const char*>> groups = {
+      {"status", "status_"}, {"by", "by_"}, {"started", "started_"}, {"ended", "ended_"}};
+  for (const auto& [g, prefix] : groups) {
+    if (!j.contains(g) || !j[g].is_object())
+      return BadArgs(std::string(g) + ": expected the model's group object ($group:" + g + ")");
+    for (auto it = j[g].begin(); it != j[g].end(); ++it) {
+      const std::string& k = it.key();
+      bool known = k.rfind(prefix, 0) == 0;
+      if (known) {
+        std::string id = k.substr(std::string(prefix).size());
+        known = std::any_of(s.instance.tasks.begin(), s.instance.tasks.end(),
+                            [&](const InstanceTask& t) { return t.id == id; });
+      }
+      if (!known)
+        return BadArgs(std::string(g) + "." + k + ": no such task in the cell '" + s.instance.name +
+                       "'");
+    }
+  }
+  for (const auto& t : s.instance.tasks) {
+    ShortTask st;
+    const json& sv = j["status"].value("status_" + t.id, json());
+    if (!sv.is_string() || (sv != "pending" && sv != "human" && sv != "robot" && sv != "done"))
+      return BadArgs("status.status_" + t.id + ": expected pending, human, robot or done");
+    st.status = sv.get<std::string>();
+    const json& bv = j["by"].value("by_" + t.id, json());
+    if (!bv.is_string() || (bv != "none" && bv != "human" && bv != "robot"))
+      return BadArgs("by.by_" + t.id + ": expected none, human or robot");
+    st.by = bv.get<std::string>();
+    for (auto [g, field] :
+         {std::pair{"started", &st.started_ms}, std::pair{"ended", &st.ended_ms}}) {
+      const json& v = j[g].value(std::string(g) + "_" + t.id, json());
+      if (!IsInt(v) || (v.is_number_integer() && v.get<int64_t>() < 0))
+        return BadArgs(std::string(g) + "." + g + "_" + t.id + ": expected whole ms >= 0");
+      *field = v.get<int64_t>();
+    }
+    const bool running = st.status == "human" || st.status == "robot";
+    if (running && st.by != "none" && st.by != st.status)
+      return BadArgs("by.by_" + t.id + " = " + st.by + " but status.status_" + t.id + " = " +
+                     st.status);
+    if (running && st.by == "none") st.by = st.status;
+    if (st.status != "pending" && st.started_ms > a.now_ms)
+      return BadArgs("started.started_" + t.id + " = " + std::to_string(st.started_ms) +
+                     " is after now = " + std::to_string(a.now_ms));
+    a.tasks.push_back(st);
+  }
+  return a;
+}
+
+namespace {
+
+const std::string& CellAgent(const AllocSetup& s, const std::string& model_agent) {
+  return model_agent == "human" ? s.human_id : s.robot_id;
+}
+
+}  // namespace
+
+int64_t OriginMs(const ShortArgs& a) {
+  int64_t o = a.now_ms;
+  for (const auto& t : a.tasks)
+    if (t.status != "pending") o = std::min(o, t.started_ms);
+  return o;
+}
+
+std::vector<TaskInterval> Intervals(const AllocSetup& s, const ShortArgs& a) {
+  std::vector<std::pair<int64_t, std::size_t>> order;
+  for (std::size_t i = 0; i < a.tasks.size(); ++i)
+    if (a.tasks[i].status != "pending" && a.tasks[i].by != "none")
+      order.push_back({a.tasks[i].started_ms, i});
+  std::sort(order.begin(), order.end());
+  std::vector<TaskInterval> out;
+  for (const auto& [start, i] : order) {
+    const ShortTask& t = a.tasks[i];
+    TaskInterval iv;
+    iv.task = s.instance.tasks[i].id;
+    iv.agent = CellAgent(s, t.by);
+    iv.done = t.status == "done";
+    iv.start_s = static_cast<double>(start) / 1000.0;
+    int64_t end = iv.done ? std::max(t.ended_ms, start) : std::max(a.now_ms, start);
+    iv.end_s = static_cast<double>(end) / 1000.0;
+    iv.energy = s.instance.tasks[i].energy;
+    out.push_back(iv);
+  }
+  return out;
+}
+
+WorkloadState IntegrateWorkload(const std::vector<TaskInterval>& intervals,
+                                const std::string& human_id, double origin_s, double until_s,
+                                const WorkloadParams& p, std::vector<WorkloadPoint>* curve) {
+  WorkloadState ws;
+  double cur = origin_s;
+  auto point = [&](double e) {
+    if (curve) curve->push_back({cur - origin_s, e, Eq5(ws), ws.excess});
+  };
+  point(p.rest_energy);
+  for (const auto& iv : intervals) {
+    if (iv.agent != human_id) continue;
+    double s0 = std::max(iv.start_s, cur), e1 = std::min(iv.end_s, until_s);
+    if (s0 >= until_s) break;
+    if (s0 > cur) {
+      ws = Advance(ws, p.rest_energy, s0 - cur, p);
+      cur = s0;
+      point(iv.energy);
+    } else if (curve && !curve->empty()) {
+      curve->back().energy = iv.energy;
+    }
+    if (e1 > cur) {
+      ws = Advance(ws, iv.energy, e1 - cur, p);
+      cur = e1;
+      point(p.rest_energy);
+    }
+  }
+  if (until_s > cur) {
+    ws = Advance(ws, p.rest_energy, until_s - cur, p);
+    cur = until_s;
+    point(p.rest_energy);
+  }
+  return ws;
+}
+
+Result<Request> BuildRequest(const AllocSetup& s, const json& args) {
+  auto parsed = ParseShortArgs(s, args);
+  if (!parsed.ok()) return parsed.status();
+  const ShortArgs& a = *parsed;
+  const Instance& inst = s.instance;
+  const int n = static_cast<int>(inst.tasks.size());
+  const int m = static_cast<int>(inst.agents.size());
+
+  // Durations: the config's, updated with every completed task in completion order.
+  DurationModel dm;
+  for (const auto& t : inst.tasks)
+    for (int k = 0; k < m; ++k)
+      if (t.duration[k]) dm.base[{t.id, inst.agents[k].id}] = *t.duration[k];
+  if (s.learn_durations) {
+    std::vector<std::pair<int64_t, int>> done;
+    for (int i = 0; i < n; ++i)
+      if (a.tasks[i].status == "done" && a.tasks[i].by != "none")
+        done.push_back({a.tasks[i].ended_ms, i});
+    std::sort(done.begin(), done.end());
+    for (const auto& [end, i] : done) {
+      const ShortTask& t = a.tasks[i];
+      if (end <= t.started_ms) continue;  // no measurable duration
+      const std::string& who = CellAgent(s, t.by);
+      auto u = Update(dm, inst.tasks[i].id, who, static_cast<double>(end - t.started_ms) / 1000.0);
+      if (!u.ok())
+        return BadArgs("by.by_" + inst.tasks[i].id + " = " + t.by + ": " + u.status().message());
+      dm = std::move(*u);
+    }
+  }
+
+  Request r;
+  r.policy = s.policy;
+  r.now_s = static_cast<double>(a.now_ms) / 1000.0;
+  r.seed = s.seed * 1000003ull + static_cast<uint64_t>(a.now_ms);
+  r.workload = inst.workload;
+  r.budget = s.budget;
+  for (const auto& ag : inst.agents) {
+    RequestAgent ra;
+    ra.id = ag.id;
+    ra.kind = ag.kind;
+    ra.available = true;
+    ra.free_at_s = r.now_s;
+    r.agents.push_back(ra);
+  }
+  for (int i = 0; i < n; ++i) {
+    const ShortTask& st = a.tasks[i];
+    if (st.status == "done") continue;
+    const InstanceTask& it = inst.tasks[i];
+    RequestTask t;
+    t.id = it.id;
+    for (int q : it.preds)
+      if (a.tasks[q].status != "done") t.after.push_back(inst.tasks[q].id);
+    t.status = t.after.empty() ? TaskStatus::kReady : TaskStatus::kBlocked;
+    for (int k = 0; k < m; ++k) t.duration.push_back(Expected(dm, it.id, inst.agents[k].id));
+    t.energy = it.energy;
+    if (st.status == "human" || st.status == "robot") {
+      const std::string& who = CellAgent(s, st.by);
+      int k = 0;
+      while (k < m && inst.agents[k].id != who) ++k;
+      if (!r.agents[k].available)
+        return BadArgs("status.status_" + it.id + ": the " + st.status + " already runs " +
+                       r.agents[k].running_task);
+      if (!t.after.empty())
+        return BadArgs("status.status_" + it.id + " = " + st.status + " but its predecessor " +
+                       t.after.front() + " is not done");
+      if (!t.duration[k])
+        return BadArgs("status.status_" + it.id + " = " + st.status + ", who is not capable of it");
+      t.status = TaskStatus::kRunning;
+      t.agent = who;
+      r.agents[k].available = false;
+      r.agents[k].running_task = it.id;
+      r.agents[k].free_at_s = static_cast<double>(st.started_ms) / 1000.0 + *t.duration[k];
+    }
+    r.tasks.push_back(std::move(t));
+  }
+  const int64_t origin = OriginMs(a);
+  r.workload_state =
+      IntegrateWorkload(Intervals(s, a), s.human_id, static_cast<double>(origin) / 1000.0, r.now_s,
+                        inst.workload, nullptr);
+  return r;
+}
+
+AgentDecision MapDecision(const json& request, const json& answer, const std::string& agent) {
+  AgentDecision d;
+  std::string id;
+  if (request.contains("agents") && request["agents"].is_array())
+    for (const auto& a : request["agents"]) {
+      if (!a.is_object() || !a.contains("id") || !a["id"].is_string()) continue;
+      if (a.value("kind", std::string()) == agent) {
+        id = a["id"].get<std::string>();
+        break;
+      }
+    }
+  if (!id.empty() && answer.contains("starts") && answer["starts"].is_array())
+    for (const auto& st : answer["starts"])
+      if (st.is_object() && st.value("agent", std::string()) == id && st.contains("task") &&
+          st["task"].is_string()) {
+        d.decision = "start";
+        d.task = st["task"].get<std::string>();
+        return d;
+      }
+  bool left = false;
+  if (request.contains("tasks") && request["tasks"].is_array())
+    for (const auto& t : request["tasks"])
+      if (t.is_object() && t.value("status", std::string()) != "running") left = true;
+  d.decision = left ? "wait" : "none";
+  return d;
+}
+
+namespace {
+
+json ResultJson(const std::string& agent, const json& request, const json& answer) {
+  AgentDecision d = MapDecision(request, answer, agent);
+  json out = {{"decision", d.decision},
+              {"agent", agent},
+              {"policy", answer.value("policy", request.value("policy", std::string()))},
+              {"request", request},
+              {"answer", answer}};
+  if (d.decision == "start") out["task"] = d.task;
+  return out;
+}
+
+}  // namespace
+
+Result<json> AllocateShort(const AllocSetup& s, const json& args) {
+  auto r = BuildRequest(s, args);
+  if (!r.ok()) return r.status();
+  json req = ToJson(*r);
+  auto ans = DecideJson(req);
+  if (!ans.ok()) return ans.status();
+  return ResultJson(args["agent"].get<std::string>(), req, *ans);
+}
+
+Result<json> Allocate(const AllocSetup* setup, const json& args) {
+  if (IsFullRequest(args)) return DecideJson(args);
+  if (setup == nullptr)
+    return FailedPrecondition(
+        "allocation.allocate: the short args form {agent, now, status, by, started, ended} "
+        "needs the plugin's config section (plugins: {hrc.allocation.hfsm: {config_dir, cell, "
+        "policy, ...}} in the cell file); without one only the full request form works");
+  return AllocateShort(*setup, args);
+}
+
+json RerunAllocate(const json& args, const json& recorded) {
+  if (recorded.is_object() && recorded.contains("request") && recorded.contains("answer")) {
+    const json& req = recorded["request"];
+    auto ans = DecideJson(req);
+    if (!ans.ok()) return {{"error", ans.status().ToString()}};
+    return ResultJson(recorded.value("agent", std::string()), req, *ans);
+  }
+  auto ans = DecideJson(args);
+  if (!ans.ok()) return {{"error", ans.status().ToString()}};
+  return *ans;
+}
+
+}  // namespace hrc::alloc

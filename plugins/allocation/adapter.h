@@ -1,0 +1,121 @@
+// plugins/allocation/adapter.h — the daemon side of allocation.allocate: from the model's
+// short args {agent, now, status, by, started, ended} (docs/allocation.md, "The short args
+// form") and the cell, loaded once from the plugin's config section, to the full Request
+// of decide.h; and from the Decision back to the asking agent's {decision, task}.
+//
+// BuildRequest is a pure function of (AllocSetup, args): the remaining task graph from the
+// status group and the precedence, the running agents from `by`, their expected free
+// time from `started` and the duration model (duration.h) updated with every completed
+// task's observed duration (ended - started) in order of completion (ties: task-file
+// order), the worker's workload integrals over the [started, ended-or-now] intervals of
+// the human's tasks (rest energy elsewhere) from the first start on, and a seed that is
+// the config seed mixed with `now` (two agents asking at one instant get one decision).
+// The short form carries no incumbent: the planned policy re-plans from its greedy and
+// list candidates each time.
+//
+// Thread-safety: all functions are reentrant; an AllocSetup is an immutable value.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "hrc/status.hpp"
+#include "plugins/allocation/decide.h"
+#include "plugins/allocation/instance.h"
+#include "plugins/allocation/sim.h"
+
+namespace hrc::alloc {
+
+// What the plugin reads once from its config section.
+struct AllocSetup {
+  Instance instance;  // tasks in task-file order; durations with capability applied
+  Policy policy = Policy::kGreedy;
+  PlannerBudget budget;
+  uint64_t seed = 1;
+  bool learn_durations = true;     // update expected durations from completed tasks
+  std::string human_id, robot_id;  // the cell's agents behind the model's human / robot
+};
+
+// Config section (a JSON object; the daemon adds "cell_dir", the cell file's directory):
+//   config_dir   the config tree, relative to cell_dir. Default: "." (cell_dir itself)
+//   cell         cell name (config/cells/<cell>/tasks.yaml). Required
+//   agents       agent ids (config/agents/<id>.yaml). Default: [human, panda]
+//   policy       greedy | sequential | planned. Default: greedy
+//   e_limit      workload limit E_L. Default: 0.4
+//   recovery_rate, excess_cap, rest_energy   excess variant (workload.h). Defaults 0.5, 2, 0
+//   seed         non-negative integer. Default: 1
+//   budget       {iterations, kick_after, kick_size} of the planned policy. Defaults 4000/200/3
+//   learn_durations  true | false. Default: true
+// Errors name the field (plugins.<id>.<field>) and, for the cell files, the file.
+Result<AllocSetup> SetupFromConfig(const nlohmann::json& section);
+// The same with the cell already turned into an instance (tests); `cell`, `config_dir`
+// and `agents` are then ignored.
+Result<AllocSetup> SetupFromInstance(Instance inst, const nlohmann::json& section);
+
+// True when `args` is the full Request form (it has "version" or "tasks").
+bool IsFullRequest(const nlohmann::json& args);
+
+// The short args, checked against the setup's tasks. Per task, in task-file order.
+struct ShortTask {
+  std::string status;  // pending | human | robot | done
+  std::string by;      // none | human | robot
+  int64_t started_ms = 0, ended_ms = 0;
+};
+struct ShortArgs {
+  std::string agent;  // human | robot
+  int64_t now_ms = 0;
+  std::vector<ShortTask> tasks;  // parallel to AllocSetup::instance.tasks
+};
+Result<ShortArgs> ParseShortArgs(const AllocSetup& s, const nlohmann::json& args);
+
+// One taken task's interval, in seconds of virtual time; running ones end at now.
+struct TaskInterval {
+  std::string task, agent;  // agent: the cell's id (e.g. "panda")
+  double start_s = 0, end_s = 0;
+  bool done = false;
+  double energy = 0;  // the worker's posture energy for the task (Eq. 4)
+};
+// Every task that was taken (status not pending) and names its agent, in start order
+// (ties: task-file order).
+std::vector<TaskInterval> Intervals(const AllocSetup& s, const ShortArgs& a);
+// The assembly's time origin in ms: the earliest start of a taken task, else now.
+int64_t OriginMs(const ShortArgs& a);
+
+// Integrates the worker's energy from origin_s to until_s: each human interval at its
+// energy, rest energy elsewhere. With `curve`, appends a point at every change of E and
+// at the end (times relative to origin_s).
+WorkloadState IntegrateWorkload(const std::vector<TaskInterval>& intervals,
+                                const std::string& human_id, double origin_s, double until_s,
+                                const WorkloadParams& p, std::vector<WorkloadPoint>* curve);
+
+// The full request for the short args. Pure.
+Result<Request> BuildRequest(const AllocSetup& s, const nlohmann::json& args);
+
+// The asking agent's view of a decision (docs/allocation.md, "Result"): `start` with its
+// task when answer.starts has a start for it (model human -> the request's human agent,
+// robot -> its first robot); `none` when no task of the request is ready or blocked
+// (every remaining task runs); else `wait`. Reads only the request and the answer.
+struct AgentDecision {
+  std::string decision;  // start | wait | none
+  std::string task;      // start only
+};
+AgentDecision MapDecision(const nlohmann::json& request, const nlohmann::json& answer,
+                          const std::string& agent);
+
+// The plugin's result for the short form:
+//   {decision, task?, agent, policy, request: <Request JSON>, answer: <Decision JSON>}
+Result<nlohmann::json> AllocateShort(const AllocSetup& s, const nlohmann::json& args);
+
+// What allocation.allocate does: the full form gives the Decision JSON (DecideJson),
+// the short form the result above (`setup` null: kFailedPrecondition, no config).
+Result<nlohmann::json> Allocate(const AllocSetup* setup, const nlohmann::json& args);
+
+// Replay's pure re-run of a recorded ok result: for a short-form result, the recorded
+// result with `answer` = DecideJson(recorded.request) and decision/task/policy mapped
+// again for recorded.agent; for a full-form one, DecideJson(args). A request the library
+// rejects gives {"error": "<status>"}. The caller diffs it with the recorded result.
+nlohmann::json RerunAllocate(const nlohmann::json& args, const nlohmann::json& recorded_result);
+
+}  // namespace hrc::alloc

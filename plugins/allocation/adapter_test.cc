@@ -1,0 +1,332 @@
+// plugins/allocation/adapter_test.cc — the model's short args -> full Request, and the
+// Decision -> the asking agent's {decision, task} (adapter.h).
+#include "plugins/allocation/adapter.h"
+
+#include <gtest/gtest.h>
+
+#include "plugins/allocation/duration.h"
+#include "plugins/allocation/test_util.h"
+
+namespace hrc::alloc {
+namespace {
+
+using nlohmann::json;
+
+// A (h 2, panda 3), B (h 4, panda 2), C after A, human only (h 3, E 0.5).
+Instance Hand() {
+  Instance i = testing::TwoAgents({testing::T("A", 2, 3, {}, 0.3), testing::T("B", 4, 2, {}, 0.2),
+                                   testing::T("C", 3, -1, {0}, 0.5)});
+  i.agents[1].id = "panda";
+  return i;
+}
+
+AllocSetup HandSetup(const json& cfg = json::object()) {
+  auto s = SetupFromInstance(Hand(), cfg);
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  return *s;
+}
+
+// Short args; each task: {status, by, started, ended}.
+json Args(const std::string& agent, int64_t now,
+          const std::map<std::string, std::tuple<std::string, std::string, int, int>>& t) {
+  json a = {{"agent", agent},
+            {"now", now},
+            {"status", json::object()},
+            {"by", json::object()},
+            {"started", json::object()},
+            {"ended", json::object()}};
+  for (const char* id : {"A", "B", "C"}) {
+    auto it = t.find(id);
+    auto v = it == t.end() ? std::tuple<std::string, std::string, int, int>{"pending", "none", 0, 0}
+                           : it->second;
+    a["status"][std::string("status_") + id] = std::get<0>(v);
+    a["by"][std::string("by_") + id] = std::get<1>(v);
+    a["started"][std::string("started_") + id] = std::get<2>(v);
+    a["ended"][std::string("ended_") + id] = std::get<3>(v);
+  }
+  return a;
+}
+
+TEST(Adapter, StartOfTheAssembly) {
+  AllocSetup s = HandSetup({{"seed", 7}});
+  EXPECT_EQ(s.human_id, "human");
+  EXPECT_EQ(s.robot_id, "panda");
+  json args = Args("robot", 0, {});
+  EXPECT_FALSE(IsFullRequest(args));
+  auto r = BuildRequest(s, args);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->seed, 7u * 1000003u);
+  ASSERT_EQ(r->tasks.size(), 3u);
+  EXPECT_EQ(r->tasks[0].status, TaskStatus::kReady);
+  EXPECT_EQ(r->tasks[1].status, TaskStatus::kReady);
+  EXPECT_EQ(r->tasks[2].status, TaskStatus::kBlocked);
+  EXPECT_EQ(r->tasks[2].after, std::vector<std::string>{"A"});
+  EXPECT_FALSE(r->tasks[2].duration[1].has_value());
+  EXPECT_TRUE(r->agents[0].available && r->agents[1].available);
+  EXPECT_EQ(r->workload_state.elapsed_s, 0);
+
+  // Greedy: A to the human (2 < 3), B to the Panda.
+  auto robot = AllocateShort(s, args);
+  ASSERT_TRUE(robot.ok()) << robot.status().ToString();
+  EXPECT_EQ((*robot)["decision"], "start");
+  EXPECT_EQ((*robot)["task"], "B");
+  EXPECT_EQ((*robot)["agent"], "robot");
+  EXPECT_EQ((*robot)["policy"], "greedy");
+  EXPECT_EQ((*robot)["request"], ToJson(*r));
+  EXPECT_EQ((*robot)["answer"], *DecideJson(ToJson(*r)));
+  auto human = AllocateShort(s, Args("human", 0, {}));
+  ASSERT_TRUE(human.ok());
+  EXPECT_EQ((*human)["decision"], "start");
+  EXPECT_EQ((*human)["task"], "A");
+  // Same instant, same global decision.
+  EXPECT_EQ((*human)["answer"], (*robot)["answer"]);
+}
+
+TEST(Adapter, RunningTasksDurationsAndWorkloadFromHistory) {
+  AllocSetup s = HandSetup({{"e_limit", 0.25}});
+  // A done by the human in 2.5 s (expected 2), B running on the Panda since 1 s, now 5 s.
+  json args =
+      Args("human", 5000, {{"A", {"done", "human", 0, 2500}}, {"B", {"robot", "robot", 1000, 0}}});
+  auto r = BuildRequest(s, args);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->now_s, 5.0);
+  ASSERT_EQ(r->tasks.size(), 2u);  // B, C
+  EXPECT_EQ(r->tasks[0].id, "B");
+  EXPECT_EQ(r->tasks[0].status, TaskStatus::kRunning);
+  EXPECT_EQ(r->tasks[0].agent, "panda");
+  EXPECT_EQ(r->agents[1].running_task, "B");
+  EXPECT_FALSE(r->agents[1].available);
+  EXPECT_DOUBLE_EQ(r->agents[1].free_at_s, 1.0 + 2.0);
+  EXPECT_EQ(r->tasks[1].status, TaskStatus::kReady);
+  // The human's factor learnt from A: 0.7 + 0.3 * 2.5 / 2.
+  DurationModel dm;
+  dm.base[{"A", "human"}] = 2;
+  dm.base[{"C", "human"}] = 3;
+  auto u = Update(dm, "A", "human", 2.5);
+  ASSERT_TRUE(u.ok());
+  EXPECT_DOUBLE_EQ(*r->tasks[1].duration[0], *Expected(*u, "C", "human"));
+  EXPECT_NE(*r->tasks[1].duration[0], 3.0);
+  // Workload: A's energy for 2.5 s from the first start, then rest.
+  WorkloadParams wp;
+  wp.limit = 0.25;
+  WorkloadState ws = Advance(Advance(WorkloadState{}, 0.3, 2.5, wp), 0.0, 2.5, wp);
+  EXPECT_DOUBLE_EQ(r->workload_state.elapsed_s, 5.0);
+  EXPECT_DOUBLE_EQ(r->workload_state.eq5_integral, ws.eq5_integral);
+  EXPECT_DOUBLE_EQ(r->workload_state.excess, ws.excess);
+  EXPECT_DOUBLE_EQ(r->workload_state.time_over_eq5_s, ws.time_over_eq5_s);
+  auto res = AllocateShort(s, args);
+  ASSERT_TRUE(res.ok());
+  EXPECT_EQ((*res)["decision"], "start");
+  EXPECT_EQ((*res)["task"], "C");
+  EXPECT_EQ((*res)["request"]["workload"]["limit"], 0.25);
+}
+
+TEST(Adapter, WorkloadCountsTheRunningHumanTaskUpToNow) {
+  AllocSetup s = HandSetup();
+  json args = Args("robot", 4000, {{"A", {"human", "human", 1000, 0}}});
+  auto r = BuildRequest(s, args);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  // Origin is the first start (1 s): 3 s at A's energy.
+  WorkloadState ws = Advance(WorkloadState{}, 0.3, 3.0, WorkloadParams{});
+  EXPECT_DOUBLE_EQ(r->workload_state.elapsed_s, 3.0);
+  EXPECT_DOUBLE_EQ(r->workload_state.eq5_integral, ws.eq5_integral);
+  EXPECT_DOUBLE_EQ(r->agents[0].free_at_s, 3.0);
+}
+
+TEST(Adapter, DurationUpdatesInCompletionOrder) {
+  AllocSetup s = HandSetup();
+  // Human did B (ended 8 s) and A (ended 3 s): A's observation first, then B's.
+  json args = Args("robot", 9000,
+                   {{"A", {"done", "human", 0, 3000}}, {"B", {"done", "human", 3000, 8000}}});
+  auto r = BuildRequest(s, args);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  DurationModel dm;
+  dm.base[{"A", "human"}] = 2;
+  dm.base[{"B", "human"}] = 4;
+  dm.base[{"C", "human"}] = 3;
+  DurationModel ab = *Update(*Update(dm, "A", "human", 3.0), "B", "human", 5.0);
+  DurationModel ba = *Update(*Update(dm, "B", "human", 5.0), "A", "human", 3.0);
+  ASSERT_EQ(r->tasks.size(), 1u);
+  EXPECT_DOUBLE_EQ(*r->tasks[0].duration[0], *Expected(ab, "C", "human"));
+  EXPECT_NE(*Expected(ab, "C", "human"), *Expected(ba, "C", "human"));
+  // learn_durations: false keeps the config's.
+  AllocSetup fixed = HandSetup({{"learn_durations", false}});
+  EXPECT_DOUBLE_EQ(*BuildRequest(fixed, args)->tasks[0].duration[0], 3.0);
+}
+
+TEST(Adapter, WaitAndNone) {
+  AllocSetup s = HandSetup();
+  // Only C is left, human only, the human free: the human starts it, the robot waits.
+  json a =
+      Args("robot", 6000, {{"A", {"done", "human", 0, 2000}}, {"B", {"done", "robot", 0, 2000}}});
+  auto robot = AllocateShort(s, a);
+  ASSERT_TRUE(robot.ok()) << robot.status().ToString();
+  EXPECT_EQ((*robot)["decision"], "wait");
+  EXPECT_FALSE(robot->contains("task"));
+  a["agent"] = "human";
+  EXPECT_EQ((*AllocateShort(s, a))["task"], "C");
+  // C running: nothing left that anyone could start.
+  json b = Args("robot", 7000,
+                {{"A", {"done", "human", 0, 2000}},
+                 {"B", {"done", "robot", 0, 2000}},
+                 {"C", {"human", "human", 6000, 0}}});
+  EXPECT_EQ((*AllocateShort(s, b))["decision"], "none");
+  // Everything done.
+  json c = Args("human", 9000,
+                {{"A", {"done", "human", 0, 2000}},
+                 {"B", {"done", "robot", 0, 2000}},
+                 {"C", {"done", "human", 6000, 9000}}});
+  auto done = AllocateShort(s, c);
+  ASSERT_TRUE(done.ok()) << done.status().ToString();
+  EXPECT_EQ((*done)["decision"], "none");
+  EXPECT_TRUE((*done)["request"]["tasks"].empty());
+}
+
+TEST(Adapter, SeedMixesConfigSeedAndNow) {
+  AllocSetup s = HandSetup({{"policy", "planned"}, {"seed", 3}, {"budget", {{"iterations", 50}}}});
+  auto r1 = BuildRequest(s, Args("robot", 1000, {{"A", {"human", "human", 1000, 0}}}));
+  auto r2 = BuildRequest(s, Args("human", 1000, {{"A", {"human", "human", 1000, 0}}}));
+  auto r3 = BuildRequest(s, Args("robot", 2000, {{"A", {"human", "human", 1000, 0}}}));
+  ASSERT_TRUE(r1.ok() && r2.ok() && r3.ok());
+  EXPECT_EQ(r1->seed, r2->seed);
+  EXPECT_NE(r1->seed, r3->seed);
+  EXPECT_EQ(r1->policy, Policy::kPlanned);
+  EXPECT_EQ(r1->budget.iterations, 50);
+  EXPECT_EQ(ToJson(*r1), ToJson(*r2));
+}
+
+TEST(Adapter, BadArgsNameTheField) {
+  AllocSetup s = HandSetup();
+  auto err = [&](json a) {
+    auto r = AllocateShort(s, a);
+    EXPECT_FALSE(r.ok());
+    return r.ok() ? std::string() : r.status().ToString();
+  };
+  json a = Args("robot", 0, {});
+  a.erase("now");
+  EXPECT_NE(err(a).find("now"), std::string::npos);
+  a = Args("robot", 0, {});
+  a["agent"] = "panda";
+  EXPECT_NE(err(a).find("agent"), std::string::npos);
+  a = Args("robot", 0, {});
+  a["status"]["status_T9"] = "pending";
+  EXPECT_NE(err(a).find("status.status_T9"), std::string::npos);
+  a = Args("robot", 0, {});
+  a["status"].erase("status_B");
+  EXPECT_NE(err(a).find("status.status_B"), std::string::npos);
+  a = Args("robot", 0, {});
+  a.erase("ended");
+  EXPECT_NE(err(a).find("ended"), std::string::npos);
+  a = Args("robot", 3000, {{"A", {"human", "robot", 0, 0}}});
+  EXPECT_NE(err(a).find("by.by_A"), std::string::npos);
+  a = Args("robot", 3000, {{"C", {"robot", "robot", 0, 0}}});  // C is human only and blocked
+  EXPECT_NE(err(a).find("status_C"), std::string::npos);
+  a = Args("robot", 3000, {{"A", {"human", "human", 0, 0}}, {"B", {"human", "human", 0, 0}}});
+  EXPECT_NE(err(a).find("already runs"), std::string::npos);
+  a = Args("robot", 3000, {{"A", {"human", "human", 4000, 0}}});
+  EXPECT_NE(err(a).find("started.started_A"), std::string::npos);
+  // No config: only the full form works.
+  auto none = Allocate(nullptr, Args("robot", 0, {}));
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().ToString().find("config section"), std::string::npos);
+}
+
+TEST(Adapter, FullFormStillWorks) {
+  json full = ToJson(testing::StartRequest(Hand(), Policy::kGreedy));
+  EXPECT_TRUE(IsFullRequest(full));
+  auto d = Allocate(nullptr, full);
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  EXPECT_EQ(*d, *DecideJson(full));
+  EXPECT_FALSE(d->contains("decision"));
+}
+
+TEST(Adapter, ConfigErrorsNameTheField) {
+  auto msg = [](const json& c) {
+    auto s = SetupFromInstance(Hand(), c);
+    EXPECT_FALSE(s.ok());
+    return s.ok() ? std::string() : s.status().ToString();
+  };
+  EXPECT_NE(msg({{"policy", "gredy"}}).find("'policy'"), std::string::npos);
+  EXPECT_NE(msg({{"e_limt", 0.3}}).find("'e_limt'"), std::string::npos);
+  EXPECT_NE(msg({{"seed", -1}}).find("'seed'"), std::string::npos);
+  EXPECT_NE(msg({{"budget", {{"iterations", -5}}}}).find("budget.iterations"), std::string::npos);
+  EXPECT_NE(msg({{"recovery_rate", "fast"}}).find("'recovery_rate'"), std::string::npos);
+  auto nocell = SetupFromConfig({{"config_dir", testing::ConfigDir()}});
+  ASSERT_FALSE(nocell.ok());
+  EXPECT_NE(nocell.status().ToString().find("'cell'"), std::string::npos);
+  auto missing = SetupFromConfig({{"config_dir", testing::ConfigDir()}, {"cell", "nosuch"}});
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().ToString().find("nosuch"), std::string::npos)
+      << missing.status().ToString();
+  EXPECT_NE(missing.status().ToString().find("config_dir"), std::string::npos);
+}
+
+TEST(Adapter, CrusherFromConfigSection) {
+  // As the daemon passes it: config_dir relative to cell_dir.
+  auto s = SetupFromConfig({{"cell_dir", testing::ConfigDir() + "/cells"},
+                            {"config_dir", ".."},
+                            {"cell", "crusher"},
+                            {"policy", "greedy"},
+                            {"e_limit", 0.4},
+                            {"seed", 1}});
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->instance.tasks.size(), 28u);
+  EXPECT_EQ(s->human_id, "human");
+  EXPECT_EQ(s->robot_id, "panda");
+  EXPECT_EQ(s->instance.workload.limit, 0.4);
+  json args = {{"agent", "robot"},          {"now", 0},
+               {"status", json::object()},  {"by", json::object()},
+               {"started", json::object()}, {"ended", json::object()}};
+  for (const auto& t : s->instance.tasks) {
+    args["status"]["status_" + t.id] = "pending";
+    args["by"]["by_" + t.id] = "none";
+    args["started"]["started_" + t.id] = 0;
+    args["ended"]["ended_" + t.id] = 0;
+  }
+  auto r = AllocateShort(*s, args);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ((*r)["decision"], "start");
+  EXPECT_EQ((*r)["request"]["tasks"].size(), 28u);
+}
+
+TEST(Adapter, RerunReproducesTheResultAndCatchesAnAlteredAnswer) {
+  AllocSetup s = HandSetup({{"policy", "planned"}, {"budget", {{"iterations", 100}}}});
+  json args =
+      Args("human", 5000, {{"A", {"done", "human", 0, 2500}}, {"B", {"robot", "robot", 1000, 0}}});
+  auto res = AllocateShort(s, args);
+  ASSERT_TRUE(res.ok());
+  EXPECT_EQ(RerunAllocate(args, *res), *res);
+  json altered = *res;
+  altered["answer"]["reason"]["policy"] = "greedy";
+  EXPECT_NE(RerunAllocate(args, altered), altered);
+  json wrong_task = *res;
+  wrong_task["task"] = "B";
+  EXPECT_NE(RerunAllocate(args, wrong_task), wrong_task);
+  json full = ToJson(testing::StartRequest(Hand(), Policy::kSequential));
+  EXPECT_EQ(RerunAllocate(full, *DecideJson(full)), *DecideJson(full));
+  json broken = *res;
+  broken["request"]["version"] = 2;
+  EXPECT_TRUE(RerunAllocate(args, broken).contains("error"));
+}
+
+TEST(Adapter, IntegrateWorkloadCurve) {
+  std::vector<TaskInterval> iv = {{"A", "human", 1.0, 3.0, true, 0.5},
+                                  {"B", "panda", 1.0, 2.0, true, 0.9},
+                                  {"C", "human", 3.0, 4.0, false, 0.2}};
+  std::vector<WorkloadPoint> curve;
+  WorkloadParams p;
+  WorkloadState ws = IntegrateWorkload(iv, "human", 0.0, 6.0, p, &curve);
+  WorkloadState want =
+      Advance(Advance(Advance(Advance({}, 0, 1, p), 0.5, 2, p), 0.2, 1, p), 0, 2, p);
+  EXPECT_DOUBLE_EQ(ws.eq5_integral, want.eq5_integral);
+  ASSERT_GE(curve.size(), 4u);
+  EXPECT_EQ(curve.front().t_s, 0);
+  EXPECT_EQ(curve.back().t_s, 6.0);
+  EXPECT_EQ(curve[1].t_s, 1.0);
+  EXPECT_EQ(curve[1].energy, 0.5);
+  EXPECT_EQ(curve[2].t_s, 3.0);
+  EXPECT_EQ(curve[2].energy, 0.2);
+}
+
+}  // namespace
+}  // namespace hrc::alloc

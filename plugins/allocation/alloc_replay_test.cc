@@ -1,0 +1,171 @@
+// plugins/allocation/alloc_replay_test.cc — replay's pure re-run of allocation.allocate
+// (daemon/core/replay.h PureRerun, adapter.h RerunAllocate) on a log fragment built here
+// record by record: a run_start with a one-invoke model, its step (the allocate request),
+// the plugin's ok result and its step. The untouched log replays clean with one re-run;
+// an altered `answer` or `decision` diverges at the action_result's seq.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "daemon/core/events.h"
+#include "daemon/core/replay.h"
+#include "plugins/allocation/adapter.h"
+#include "plugins/allocation/test_util.h"
+
+namespace hrc::alloc {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kModel = R"(version: 1
+model: alloc_replay
+domains:
+  decision: [start, wait, none]
+actions:
+  allocation.allocate:
+    class: allocation
+    deadline: 10s
+    result:
+      decision: {type: enum, of: decision}
+initial: asking
+states:
+  - id: asking
+    entry:
+      - invoke: allocation.allocate
+        args: {agent: robot}
+        on_failure: {target: done}
+        on_timeout: {target: done}
+    transitions:
+      - on: allocation.allocate
+        target: done
+  - id: done
+    final: true
+)";
+
+core::PureRerun Hook() {
+  return [](const std::string&, const json& args, const json& recorded) -> std::optional<json> {
+    return RerunAllocate(args, recorded);
+  };
+}
+
+// The short args of the robot at t = 0 in a three-task cell, and the plugin's result.
+json PluginResult() {
+  Instance inst = testing::TwoAgents(
+      {testing::T("A", 2, 3, {}, 0.3), testing::T("B", 4, 2), testing::T("C", 3, -1, {0}, 0.5)});
+  auto s = SetupFromInstance(inst, {{"policy", "planned"}, {"budget", {{"iterations", 60}}}});
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  json args = {{"agent", "robot"}, {"now", 0}};
+  for (const char* g : {"status", "by", "started", "ended"}) args[g] = json::object();
+  for (const char* t : {"A", "B", "C"}) {
+    args["status"][std::string("status_") + t] = "pending";
+    args["by"][std::string("by_") + t] = "none";
+    args["started"][std::string("started_") + t] = 0;
+    args["ended"][std::string("ended_") + t] = 0;
+  }
+  auto r = AllocateShort(*s, args);
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  return *r;
+}
+
+// run_start, its step, the action_result carrying `result`, its step.
+std::vector<store::Record> Log(const json& result) {
+  auto m = model::LoadModelText(kModel, "alloc_replay");
+  EXPECT_TRUE(m.ok()) << m.status().ToString();
+  std::vector<store::Record> out;
+  auto add = [&](uint16_t type, const json& payload) {
+    store::Record r;
+    r.seq = out.size() + 1;
+    r.type = type;
+    r.schema = core::kEventSchema;
+    r.payload = core::Encode(payload);
+    out.push_back(r);
+  };
+  core::RunStart rs;
+  rs.daemon_version = "test";
+  rs.config = json::object();
+  rs.model_text = kModel;
+  rs.model_hash = "-";
+  add(core::rt::kRunStart, core::ToJson(rs));
+  model::State state = model::InitialState(**m);
+  model::StepResult scratch;
+  core::StepRecord s1 = core::Fold(**m, &state, core::StartInput(1, 0), &scratch);
+  EXPECT_EQ(s1.body["requests"].size(), 1u);
+  add(core::rt::kStep, core::ToJson(s1));
+  core::InputEvent e;
+  e.type = core::rt::kActionResult;
+  e.vtime = 0;
+  e.source = "hrc.allocation.hfsm";
+  e.request = {1, 0};
+  e.outcome = "ok";
+  e.result = result;
+  add(core::rt::kActionResult, core::ToJson(e));
+  add(core::rt::kStep, core::ToJson(core::Fold(**m, &state, core::ToModelInput(e, 3), &scratch)));
+  return out;
+}
+
+Result<core::ReplayReport> ReplayRecords(const std::vector<store::Record>& recs,
+                                         const core::ReplayOptions& o) {
+  std::size_t i = 0;
+  return core::Replay(
+      [&](store::Record* r) -> Result<bool> {
+        if (i == recs.size()) return false;
+        *r = recs[i++];
+        return true;
+      },
+      o);
+}
+
+TEST(AllocReplay, RecordedResultReplaysCleanWithOneRerun) {
+  core::ReplayOptions o;
+  o.pure_reruns = {{"allocation.allocate", Hook()}};
+  auto rep = ReplayRecords(Log(PluginResult()), o);
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  EXPECT_FALSE(rep->divergence.has_value()) << rep->divergence->message;
+  EXPECT_EQ(rep->reruns_checked, 1u);
+  EXPECT_EQ(rep->steps_checked, 2u);
+}
+
+TEST(AllocReplay, AlteredAnswerDivergesAtTheResultSeq) {
+  json res = PluginResult();
+  ASSERT_EQ(res["decision"], "start");
+  json altered = res;
+  altered["answer"]["predicted_makespan_s"] = 1.0;
+  core::ReplayOptions o;
+  o.pure_reruns = {{"allocation.allocate", Hook()}};
+  auto rep = ReplayRecords(Log(altered), o);
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  ASSERT_TRUE(rep->divergence.has_value());
+  EXPECT_EQ(rep->divergence->seq, 3u);
+  EXPECT_EQ(rep->divergence->field, "result.answer");
+  EXPECT_EQ(rep->divergence->recorded, altered["answer"]);
+  EXPECT_EQ(rep->divergence->recomputed, res["answer"]);
+  EXPECT_NE(rep->divergence->message.find("allocation.allocate"), std::string::npos);
+  EXPECT_EQ(rep->steps_checked, 1u);  // stopped before folding the altered result
+  // Without the hook the same log replays clean: the re-run is what catches it.
+  o.pure_reruns.clear();
+  auto plain = ReplayRecords(Log(altered), o);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_FALSE(plain->divergence.has_value());
+}
+
+TEST(AllocReplay, AlteredDecisionForTheAgentDiverges) {
+  json altered = PluginResult();
+  altered["decision"] = "wait";
+  altered.erase("task");
+  core::ReplayOptions o;
+  o.pure_reruns = {{"allocation.allocate", Hook()}};
+  auto rep = ReplayRecords(Log(altered), o);
+  ASSERT_TRUE(rep.ok());
+  ASSERT_TRUE(rep->divergence.has_value());
+  EXPECT_EQ(rep->divergence->seq, 3u);
+  EXPECT_EQ(rep->divergence->field, "result.decision");
+}
+
+TEST(AllocReplay, RegisteredHooksAreTheDefault) {
+  core::RegisterPureRerun("test.pure", Hook());
+  core::ReplayOptions o;
+  EXPECT_EQ(o.pure_reruns.count("test.pure"), 1u);
+}
+
+}  // namespace
+}  // namespace hrc::alloc

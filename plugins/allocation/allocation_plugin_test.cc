@@ -29,10 +29,12 @@ hrc_status Complete(void* ctx, hrc_request_id, hrc_outcome o, const char* json, 
   c->json.assign(json, len);
   return HRC_OK;
 }
-void Log(void*, hrc_log_level, const char*, size_t) {}
+std::string g_config = "{}";  // what Config() hands the plugin
+std::string g_log;            // what the plugin logged
+void Log(void*, hrc_log_level, const char* m, size_t len) { g_log.append(m, len).append("\n"); }
 const char* Config(void*, size_t* len) {
-  *len = 2;
-  return "{}";
+  *len = g_config.size();
+  return g_config.c_str();
 }
 hrc_vtime Now(void*) { return 0; }
 int IsCancelled(void*, hrc_request_id) { return 0; }
@@ -79,6 +81,85 @@ TEST(AllocationPlugin, LoadsAndAnswersLikeTheLibrary) {
   p->start_action(p, hrc_request_id{9, 0, 0}, "allocation.other", "{}", 2, HRC_VTIME_NONE);
   EXPECT_EQ(cap.outcome, HRC_OUTCOME_FAILURE);
   p->destroy(p);
+  dlclose(h);
+}
+
+const hrc_plugin_descriptor* Descriptor(void** handle) {
+  *handle = dlopen(HRC_ALLOCATION_SO, RTLD_NOW | RTLD_LOCAL);
+  if (*handle == nullptr) return nullptr;
+  using Entry = const hrc_plugin_descriptor* (*)();
+  auto entry = reinterpret_cast<Entry>(dlsym(*handle, "hrc_plugin_entry"));
+  return entry ? entry() : nullptr;
+}
+
+TEST(AllocationPlugin, ShortArgsWithTheCellFromItsConfigSection) {
+  void* h = nullptr;
+  const hrc_plugin_descriptor* d = Descriptor(&h);
+  ASSERT_NE(d, nullptr) << dlerror();
+  Captured cap;
+  hrc_host host{sizeof(hrc_host), &cap, Propose,     Complete, Log,
+                Config,           Now,  IsCancelled, FrameGet, FrameRelease};
+  // As the daemon passes it: config_dir relative to cell_dir.
+  g_config = nlohmann::json({{"cell_dir", testing::ConfigDir() + "/cells"},
+                             {"config_dir", ".."},
+                             {"cell", "crusher"},
+                             {"policy", "greedy"},
+                             {"e_limit", 0.4},
+                             {"seed", 1}})
+                 .dump();
+  const hrc_plugin* p = d->create(&host);
+  ASSERT_NE(p, nullptr) << g_log;
+  nlohmann::json args = {{"agent", "human"}, {"now", 0}};
+  for (const char* g : {"status", "by", "started", "ended"}) args[g] = nlohmann::json::object();
+  for (int i = 1; i <= 28; ++i) {
+    std::string t = "T" + std::to_string(i);
+    args["status"]["status_" + t] = "pending";
+    args["by"]["by_" + t] = "none";
+    args["started"]["started_" + t] = 0;
+    args["ended"]["ended_" + t] = 0;
+  }
+  std::string a = args.dump();
+  ASSERT_EQ(p->start_action(p, hrc_request_id{3, 0, 0}, "allocation.allocate", a.data(), a.size(),
+                            HRC_VTIME_NONE),
+            HRC_OK);
+  ASSERT_EQ(cap.outcome, HRC_OUTCOME_OK) << cap.json;
+  auto res = nlohmann::json::parse(cap.json);
+  EXPECT_EQ(res["agent"], "human");
+  EXPECT_TRUE(res["decision"] == "start" || res["decision"] == "wait") << res["decision"];
+  EXPECT_EQ(res["answer"], *DecideJson(res["request"]));
+  // The full form still answers with the bare decision.
+  std::string full =
+      ToJson(testing::StartRequest(testing::TwoAgents({testing::T("A", 2, 3)}), Policy::kGreedy))
+          .dump();
+  cap = {};
+  p->start_action(p, hrc_request_id{4, 0, 0}, "allocation.allocate", full.data(), full.size(),
+                  HRC_VTIME_NONE);
+  EXPECT_EQ(cap.outcome, HRC_OUTCOME_OK);
+  EXPECT_EQ(cap.json, DecideJson(nlohmann::json::parse(full))->dump());
+  p->destroy(p);
+  g_config = "{}";
+  dlclose(h);
+}
+
+TEST(AllocationPlugin, BadConfigSectionFailsCreationNamingTheField) {
+  void* h = nullptr;
+  const hrc_plugin_descriptor* d = Descriptor(&h);
+  ASSERT_NE(d, nullptr) << dlerror();
+  Captured cap;
+  hrc_host host{sizeof(hrc_host), &cap, Propose,     Complete, Log,
+                Config,           Now,  IsCancelled, FrameGet, FrameRelease};
+  g_log.clear();
+  g_config = nlohmann::json(
+                 {{"config_dir", testing::ConfigDir()}, {"cell", "crusher"}, {"policy", "gredy"}})
+                 .dump();
+  EXPECT_EQ(d->create(&host), nullptr);
+  EXPECT_NE(g_log.find("'policy'"), std::string::npos) << g_log;
+  g_log.clear();
+  g_config = nlohmann::json({{"cell_dir", "/nonexistent/cells"}, {"cell", "crusher"}}).dump();
+  EXPECT_EQ(d->create(&host), nullptr);
+  EXPECT_NE(g_log.find("/nonexistent"), std::string::npos) << g_log;
+  EXPECT_NE(g_log.find("config_dir"), std::string::npos) << g_log;
+  g_config = "{}";
   dlclose(h);
 }
 

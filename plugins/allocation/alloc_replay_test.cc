@@ -4,7 +4,10 @@
 // the plugin's ok result and its step. The untouched log replays clean with one re-run;
 // an altered `answer` or `decision` diverges at the action_result's seq.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <vector>
 
 #include "daemon/core/events.h"
@@ -159,6 +162,68 @@ TEST(AllocReplay, AlteredDecisionForTheAgentDiverges) {
   ASSERT_TRUE(rep->divergence.has_value());
   EXPECT_EQ(rep->divergence->seq, 3u);
   EXPECT_EQ(rep->divergence->field, "result.decision");
+}
+
+// On a real daemon log (a crusher run's data dir in $HRC_ALLOC_LOG; skipped without it):
+// the log replays clean with every allocate result re-run, and a copy with the first
+// allocate result's answer altered diverges at that seq. The copy is left in
+// $HRC_ALLOC_LOG_OUT when set (for `hrcctl replay DIR --verify` by hand).
+TEST(AllocReplay, DaemonLogWithAnAlteredAnswerDiverges) {
+  const char* in_dir = std::getenv("HRC_ALLOC_LOG");
+  if (in_dir == nullptr) GTEST_SKIP() << "set HRC_ALLOC_LOG to a crusher run's data dir";
+  const char* out_env = std::getenv("HRC_ALLOC_LOG_OUT");
+  std::string out_dir = out_env ? out_env : ::testing::TempDir() + "/alloc_replay_altered";
+  std::filesystem::remove_all(out_dir);
+  // The recorded crusher model names its tasks_file relative to the model file; replay
+  // resolves it against the current directory.
+  ASSERT_EQ(chdir((testing::ConfigDir() + "/models").c_str()), 0);
+  core::ReplayOptions o;
+  o.pure_reruns = {{"allocation.allocate", Hook()}};
+  auto clean = core::ReplayDir(in_dir, o);
+  ASSERT_TRUE(clean.ok()) << clean.status().ToString();
+  EXPECT_FALSE(clean->divergence.has_value()) << clean->divergence->message;
+  EXPECT_GT(clean->reruns_checked, 0u);
+  std::printf("clean: %llu records, %llu allocate results re-run\n",
+              static_cast<unsigned long long>(clean->records),
+              static_cast<unsigned long long>(clean->reruns_checked));
+
+  store::Options so;
+  so.dir = in_dir;
+  so.read_only = true;
+  auto src = store::Store::Open(so);
+  ASSERT_TRUE(src.ok()) << src.status().ToString();
+  store::Options dopt;
+  dopt.dir = out_dir;
+  dopt.durability = store::Durability::kNone;
+  auto dst = store::Store::Open(dopt);
+  ASSERT_TRUE(dst.ok()) << dst.status().ToString();
+  auto rd = (*src)->ReadFrom(1);
+  ASSERT_TRUE(rd.ok());
+  store::Record r;
+  uint64_t altered = 0;
+  while (*(*rd)->Next(&r)) {
+    std::string payload = r.payload;
+    if (altered == 0 && r.type == core::rt::kActionResult) {
+      json p = json::parse(payload);
+      if (p.contains("result") && p["result"].contains("answer")) {
+        p["result"]["answer"]["predicted_makespan_s"] = 12345.0;
+        payload = p.dump();
+        altered = r.seq;
+      }
+    }
+    store::Event e{r.type, r.schema, r.wall_time_ns, payload};
+    ASSERT_TRUE((*dst)->Append({&e, 1}).ok());
+  }
+  ASSERT_GT(altered, 0u);
+  ASSERT_TRUE((*dst)->WaitDurable((*dst)->last_seq()).ok());
+  dst->reset();
+  auto rep = core::ReplayDir(out_dir, o);
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  ASSERT_TRUE(rep->divergence.has_value());
+  EXPECT_EQ(rep->divergence->seq, altered);
+  EXPECT_EQ(rep->divergence->field, "result.answer");
+  std::printf("altered seq %llu: %s\n", static_cast<unsigned long long>(altered),
+              rep->divergence->message.c_str());
 }
 
 TEST(AllocReplay, RegisteredHooksAreTheDefault) {

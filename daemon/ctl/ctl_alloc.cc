@@ -18,6 +18,7 @@
 // builds, so `hrcctl replay` of a core-only build does not re-run allocations.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -85,6 +86,7 @@ struct RunLog {
   int64_t last_vtime = 0;           // of the last folded input
   json state;                       // StateJson at the end of the log (replayed)
   std::string warning;              // the replay diverged: where
+  std::string model_path;           // the model file as the run recorded it
 };
 
 // The last run of `dir`: its allocation results (from the records) and its final state
@@ -122,6 +124,7 @@ Result<RunLog> ReadRunLog(const std::string& dir) {
           id = route.value("plugin", id);
       out.plugin_id = id;
       if (plugins.contains(id)) out.section = plugins[id];
+      out.model_path = cell.value("model_path", std::string());
       out.last_vtime = payload->value("vtime", int64_t{0});
     } else if (r.type == core::rt::kStep) {
       for (const auto& q : payload->value("requests", json::array()))
@@ -139,7 +142,20 @@ Result<RunLog> ReadRunLog(const std::string& dir) {
   if (out.run_seq == 0) return InvalidArgument(dir + ": the log has no run_start record");
   core::ReplayOptions o;
   o.pure_reruns.clear();  // the state is all we need here
-  auto rep = core::ReplayDir(dir, o);
+  // Workaround: replay loads the recorded model text without its directory, so a
+  // tasks_file: relative to the model file (crusher_unit.yaml) resolves against the
+  // current directory. Replay from the recorded model's directory when it exists.
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::string abs_dir = fs::absolute(dir, ec).string();
+  const fs::path cwd = fs::current_path(ec);
+  bool moved = false;
+  if (!out.model_path.empty() && fs::is_directory(fs::path(out.model_path).parent_path(), ec)) {
+    fs::current_path(fs::path(out.model_path).parent_path(), ec);
+    moved = !ec;
+  }
+  auto rep = core::ReplayDir(moved ? abs_dir : dir, o);
+  if (moved) fs::current_path(cwd, ec);
   if (!rep.ok()) return rep.status().Prefixed("replaying " + dir);
   if (rep->divergence)
     out.warning = "the replay diverged at seq " + std::to_string(rep->divergence->seq) + " (" +

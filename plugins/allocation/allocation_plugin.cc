@@ -16,6 +16,7 @@
 // works. A section that does not load (bad field, missing cell file) fails the plugin's
 // creation: the constructor throws, the SDK logs "plugin constructor failed: <message>"
 // and the host refuses to start ("create() returned NULL").
+#include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -32,19 +33,28 @@ class Allocation final : public hrc::sdk::Plugin {
   explicit Allocation(const hrc_host* h) : Plugin(h) {
     nlohmann::json c = nlohmann::json::parse(host().Config(), nullptr, false);
     if (c.is_discarded() || !c.is_object())
-      throw std::runtime_error("hrc.allocation.hfsm: the config section is not a JSON object");
+      Refuse("hrc.allocation.hfsm: the config section is not a JSON object");
     if (!c.contains("cell") && !c.contains("config_dir")) return;  // full form only
     auto s = hrc::alloc::SetupFromConfig(c);
     if (!s.ok())
-      throw std::runtime_error("hrc.allocation.hfsm: plugins.hrc.allocation.hfsm in the cell file" +
-                               (c.contains("cell_dir") && c["cell_dir"].is_string()
-                                    ? " (in " + c["cell_dir"].get<std::string>() + ")"
-                                    : std::string()) +
-                               ": " + s.status().ToString());
+      Refuse("hrc.allocation.hfsm: plugins.hrc.allocation.hfsm in the cell file" +
+             (c.contains("cell_dir") && c["cell_dir"].is_string()
+                  ? " (in " + c["cell_dir"].get<std::string>() + ")"
+                  : std::string()) +
+             ": " + s.status().ToString());
     setup_ = std::make_unique<const hrc::alloc::AllocSetup>(std::move(*s));
   }
   Allocation(const Allocation&) = delete;
   Allocation& operator=(const Allocation&) = delete;
+
+  // Fails creation: the SDK logs "plugin constructor failed: <message>" through the host.
+  // The message also goes to stderr (hrcd's log), so it is seen even where the host's log
+  // service drops it.
+  [[noreturn]] static void Refuse(const std::string& message) {
+    std::fprintf(stderr, "%s\n", message.c_str());
+    std::fflush(stderr);
+    throw std::runtime_error(message);
+  }
 
   // [thread-safe]: setup_ is immutable after construction.
   void StartAction(const hrc::sdk::Request& r) override {

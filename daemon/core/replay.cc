@@ -97,9 +97,16 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
   model::State state;
   model::StepResult scratch;
   std::optional<nlohmann::json> expected;  // the step record the last input must produce
+  std::string expected_bytes;              // its canonical encoding
   uint64_t expected_for = 0;
-  nlohmann::json state_before;
+  // The state before the last folded input, kept as a value: its JSON is built only
+  // when a divergence is reported (building it per input cost most of replay's time).
+  model::State state_before;
+  uint64_t state_before_seq = 0;
   uint64_t state_seq = 0;
+  auto before_json = [&] { return StateJson(*m, state_before, state_before_seq); };
+  // Models already loaded, by recorded text: a log of many runs loads each model once.
+  std::map<std::string, std::shared_ptr<const model::Model>> loaded;
   std::map<std::string, Issued> issued;  // request id "seq.index" -> action, args
 
   store::Record r;
@@ -110,6 +117,16 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
     ++rep.records;
     rep.last_seq = r.seq;
     if (options.until && r.seq > *options.until) break;
+    // Fast path: a step record byte-equal to the canonical encoding of the recomputed
+    // one matches without being parsed (the core writes exactly Encode(ToJson(step))).
+    // Anything else, a what-if model included, is compared field by field below.
+    if (r.type == rt::kStep && expected && !what_if && r.payload == expected_bytes) {
+      ++rep.steps_checked;
+      expected.reset();
+      state_seq = r.seq;
+      if (options.until && r.seq == *options.until) break;
+      continue;
+    }
     auto payload = Decode(r.payload, r.type, r.seq);
     if (!payload.ok()) return payload.status();
     const RecordClass cls = ClassOf(r.type);
@@ -120,7 +137,7 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
       d.field = "(missing step)";
       d.recorded = CanonicalForDump(r.type, *payload);
       d.recomputed = *expected;
-      d.state_before = state_before;
+      d.state_before = before_json();
       d.message = "seq " + std::to_string(r.seq) + ": expected the step record of input " +
                   std::to_string(expected_for) + ", found a " + std::string(TypeName(r.type)) +
                   " record";
@@ -137,10 +154,17 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
         if (what_if) {
           m = what_if;
         } else {
-          auto lm = model::LoadModelText(rs->model_text, "run_start@" + std::to_string(r.seq));
-          if (!lm.ok()) return lm.status().Prefixed("seq " + std::to_string(r.seq) +
-                                                    ": the recorded model does not load");
-          m = *lm;
+          auto cached = loaded.find(rs->model_text);
+          if (cached != loaded.end()) {
+            m = cached->second;
+          } else {
+            auto lm =
+                model::LoadModelText(rs->model_text, "run_start@" + std::to_string(r.seq));
+            if (!lm.ok()) return lm.status().Prefixed("seq " + std::to_string(r.seq) +
+                                                      ": the recorded model does not load");
+            m = *lm;
+            loaded.emplace(rs->model_text, m);
+          }
         }
         state = model::InitialState(*m);
         in = StartInput(r.seq, rs->vtime);
@@ -183,11 +207,13 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
         }
         in = ToModelInput(*e, r.seq);
       }
-      state_before = StateJson(*m, state, state_seq);
+      state_before = state;
+      state_before_seq = state_seq;
       StepRecord s = Fold(*m, &state, in, &scratch);
       state_seq = r.seq;
       ++rep.inputs;
       expected = ToJson(s);
+      if (!what_if) expected_bytes = Encode(*expected);
       expected_for = r.seq;
       if (!options.pure_reruns.empty() && expected->contains("requests")) {
         for (const auto& q : (*expected)["requests"]) {
@@ -230,7 +256,7 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
         bool whole = diff.front() == '(';
         d.recorded = whole ? *payload : payload->value(diff, nlohmann::json());
         d.recomputed = whole ? *expected : expected->value(diff, nlohmann::json());
-        d.state_before = state_before;
+        d.state_before = before_json();
         d.message = "seq " + std::to_string(r.seq) + " (step of input " +
                     std::to_string(expected_for) + "): field '" + diff + "' differs";
         rep.divergence = d;

@@ -224,18 +224,13 @@ std::vector<Act> Sim::Deliver(const json& record) {
     return out;
   }
   if (kind != "step") return out;
-  if (auto q = record.find("requests"); q != record.end() && q->is_array()) {
-    for (const auto& r : *q) {
-      if (r.is_object()) issued_[Str(r, "id")] = t;
+  std::vector<std::string> active;  // empty in a re-issue record (after a restart)
+  if (auto act = record.find("active"); act != record.end() && act->is_array()) {
+    for (const auto& a : *act) {
+      if (a.is_string()) active.push_back(a.get<std::string>());
     }
   }
-  auto act = record.find("active");
-  if (act == record.end() || !act->is_array() || act->empty()) return out;  // a re-issue
-  std::vector<std::string> active;
-  for (const auto& a : *act) {
-    if (a.is_string()) active.push_back(a.get<std::string>());
-  }
-  last_active_ = active;
+  if (!active.empty()) last_active_ = active;
   if (active.size() == 1 && active[0] == "idle") {
     if (!awaiting_start_) {  // a new run (run.new): the old run's tasks are gone
       instructed_.clear();
@@ -245,31 +240,21 @@ std::vector<Act> Sim::Deliver(const json& record) {
       finished_ = false;
       ScheduleStart(t);
     }
-    return out;
-  }
-  awaiting_start_ = false;
-  for (const auto& a : active) {
-    std::string task = InstructedTask(a);
-    if (task.empty() || !instructed_.insert(task).second) continue;
-    auto d = HumanNs(task);
-    if (!d.ok()) {
-      Act l;
-      l.note = "the worker was given " + task + " at t=" + Seconds(t) + " s: " +
-               d.status().message() + "; no task_done will come";
-      l.error = true;
-      out.push_back(std::move(l));
-      continue;
+  } else if (!active.empty()) {
+    awaiting_start_ = false;
+    for (const auto& a : active) {
+      std::string task = InstructedTask(a);
+      if (!task.empty()) Begin(task, t, &out);
     }
-    ScheduleHuman(task, t);
-    Act p;
-    p.kind = Act::Kind::kPropose;
-    p.event_type = "observation";
-    p.payload = {{"name", kInstructedName},
-                 {"args", {{"task", task}, {"at_ns", t}, {"due_ns", t + *d}}}};
-    const alloc::TaskSpec* spec = cell_.FindTask(task);
-    p.note = "worker starts " + task + " (" + (spec ? spec->name : "") + "), done at t=" +
-             Seconds(t + *d) + " s";
-    out.push_back(std::move(p));
+  }
+  if (auto q = record.find("requests"); q != record.end() && q->is_array()) {
+    for (const auto& r : *q) {
+      if (!r.is_object()) continue;
+      issued_[Str(r, "id")] = t;
+      if (Str(r, "action") == "allocation.allocate") {
+        FromAllocationArgs(r.value("args", json()), &out);
+      }
+    }
   }
   if (record.value("finished", false) && !finished_) {
     finished_ = true;
@@ -278,6 +263,46 @@ std::vector<Act> Sim::Deliver(const json& record) {
     out.push_back(std::move(l));
   }
   return out;
+}
+
+void Sim::Begin(const std::string& task, int64_t t, std::vector<Act>* out) {
+  if (!instructed_.insert(task).second) return;
+  auto d = HumanNs(task);
+  if (!d.ok()) {
+    Act l;
+    l.note = "the worker was given " + task + " at t=" + Seconds(t) + " s: " +
+             d.status().message() + "; no task_done will come";
+    l.error = true;
+    out->push_back(std::move(l));
+    return;
+  }
+  ScheduleHuman(task, t);
+  Act p;
+  p.kind = Act::Kind::kPropose;
+  p.event_type = "observation";
+  p.payload = {{"name", kInstructedName},
+               {"args", {{"task", task}, {"at_ns", t}, {"due_ns", t + *d}}}};
+  const alloc::TaskSpec* spec = cell_.FindTask(task);
+  p.note = "worker starts " + task + " (" + (spec ? spec->name : "") + "), done at t=" +
+           Seconds(t + *d) + " s";
+  out->push_back(std::move(p));
+}
+
+void Sim::FromAllocationArgs(const json& args, std::vector<Act>* out) {
+  if (!args.is_object() || !args.contains("status") || !args["status"].is_object() ||
+      !args.contains("started") || !args["started"].is_object()) {
+    return;
+  }
+  const json& started = args["started"];
+  for (const auto& [key, v] : args["status"].items()) {
+    static const std::string kStatus = "status_";
+    if (v != "human" || key.compare(0, kStatus.size(), kStatus) != 0) continue;
+    const std::string task = key.substr(kStatus.size());
+    if (instructed_.count(task)) continue;
+    auto at = started.find("started_" + task);
+    if (at == started.end() || !at->is_number_integer()) continue;
+    Begin(task, at->get<int64_t>() * kMs, out);
+  }
 }
 
 void Sim::Start(uint64_t seq, uint32_t index, std::string_view action, const json& args,

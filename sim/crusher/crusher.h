@@ -83,7 +83,10 @@ class Sim {
   // A derived record ({"kind":"step",...} or {"kind":"idle",...}). Learns the issue time of
   // each request; when the worker's region newly shows instructing_Tk, schedules task_done
   // at vtime + HumanNs(Tk) and returns the crusher.instructed proposal (to make now, at the
-  // record's vtime). Also returns log lines (finished, idle before the end).
+  // record's vtime). A task the worker is doing that this world has not seen begin (after
+  // a restart that lost its crusher.instructed) is taken from the next allocation.allocate
+  // request's args (status_Tk == human, started_Tk ms). Also returns log lines (finished,
+  // idle before the end).
   std::vector<Act> Deliver(const nlohmann::json& record);
 
   // A motion.* request "seq.index" with args {task, object, target}. Schedules its ok answer
@@ -115,6 +118,13 @@ class Sim {
   using Key = std::tuple<int64_t, int, std::string>;
   void ScheduleStart(int64_t t);
   void ScheduleHuman(const std::string& task, int64_t entered);
+  // The worker began `task` at t: schedule its task_done, propose crusher.instructed.
+  // Once per task and run.
+  void Begin(const std::string& task, int64_t t, std::vector<Act>* out);
+  // An allocation.allocate request's args {status, started, ...}: a task whose status is
+  // human and that this world has not seen begin (a restart lost its crusher.instructed)
+  // began at started_Tk ms.
+  void FromAllocationArgs(const nlohmann::json& args, std::vector<Act>* out);
 
   alloc::Cell cell_;
   SimConfig config_;

@@ -185,6 +185,27 @@ TEST(CrusherSim, ResumeReschedulesWhatIsPendingInOwnEvents) {
   EXPECT_EQ(acts[0].payload["name"], "start_signal");
 }
 
+TEST(CrusherSim, ATaskWhoseBeginningWasLostIsTakenFromAnAllocationRequest) {
+  // A restart lost crusher.instructed T12 (begun at 7 s); the robot's next allocation
+  // request says status_T12 == human, started_T12 == 7000 ms.
+  Sim s = MakeSim();
+  s.Resume(9 * kS, json::array({{{"type", "operator_command"}, {"vtime", 0},
+                                 {"name", "start_signal"}, {"args", json::object()}}}));
+  EXPECT_FALSE(s.NextTime().has_value());
+  json req = {{"id", "40.0"}, {"action", "allocation.allocate"},
+              {"args", {{"agent", "robot"}, {"now", 9000},
+                        {"status", {{"status_T1", "done"}, {"status_T12", "human"}}},
+                        {"started", {{"started_T1", 0}, {"started_T12", 7000}}}}}};
+  json rec = {{"kind", "step"}, {"vtime", 9 * kS}, {"requests", {req}}};  // a re-issue
+  auto acts = s.Deliver(rec);
+  ASSERT_EQ(acts.size(), 1u);
+  EXPECT_EQ(acts[0].payload["name"], kInstructedName);
+  EXPECT_EQ(acts[0].payload["args"]["at_ns"], 7 * kS);
+  ASSERT_EQ(s.NextTime(), 7 * kS + *s.HumanNs("T12"));
+  EXPECT_TRUE(s.Deliver(rec).empty());  // once
+  EXPECT_TRUE(s.Deliver(Step(9 * kS, {"assembly.human.instructing_T12"})).empty());
+}
+
 TEST(CrusherSim, SameTimeItemsComeInOneOrderWhateverTheInsertionOrder) {
   Sim a = MakeSim(0.0);
   Sim b = MakeSim(0.0);

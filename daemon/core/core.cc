@@ -899,10 +899,16 @@ void Core::OnCompletion(host::Completion c) {
 
 void Core::OnHostNotice(host::Notice n) {
   if (n.kind == host::NoticeKind::kLog) {
-    std::string lvl = n.detail.value("level", "info");
-    if (lvl == "error") spdlog::error("[{}] {}", n.plugin_id, n.message);
-    else if (lvl == "warn") spdlog::warn("[{}] {}", n.plugin_id, n.message);
-    else spdlog::info("[{}] {}", n.plugin_id, n.message);
+    // The host passes the ABI's numeric hrc_log_level (HRC_LOG_TRACE 0 .. HRC_LOG_ERROR 4).
+    const json& lv = n.detail.contains("level") ? n.detail["level"] : json();
+    const int64_t level = lv.is_number_integer() ? lv.get<int64_t>() : HRC_LOG_INFO;
+    switch (level) {
+      case HRC_LOG_TRACE: spdlog::trace("[{}] {}", n.plugin_id, n.message); break;
+      case HRC_LOG_DEBUG: spdlog::debug("[{}] {}", n.plugin_id, n.message); break;
+      case HRC_LOG_WARN: spdlog::warn("[{}] {}", n.plugin_id, n.message); break;
+      case HRC_LOG_ERROR: spdlog::error("[{}] {}", n.plugin_id, n.message); break;
+      default: spdlog::info("[{}] {}", n.plugin_id, n.message); break;
+    }
     return;
   }
   if (n.kind == host::NoticeKind::kLoaded) return;  // in the run start

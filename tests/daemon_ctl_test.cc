@@ -86,7 +86,7 @@ class DaemonCtlTest : public ::testing::Test {
         << "data_dir: " << data_.string() << "\n"
         << "socket: {path: " << sock_ << "}\n"
         << "plugin_dirs: [" << (fs::path(bin_) / "hrc-plugins").string() << "]\n"
-        << "log_level: warn\n"
+        << "log_level: info\n"
         << "cell: " << (fs::path(src_) / "config/cells/table_script.yaml").string() << "\n";
   }
 
@@ -179,6 +179,10 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
   // Let sequence 1 finish (virtual time: at once) so every later answer is deterministic.
   status = StatusUntil(20000, [](const json& s) { return s.value("finished", false); });
   ASSERT_TRUE(status.value("finished", false)) << status << ReadAll(dir_ / "hrcd.log");
+  // A plugin's log line reaches hrcd's log with its id and level (the script world notes
+  // each step of sequence 1 at info).
+  EXPECT_NE(ReadAll(dir_ / "hrcd.log").find("info [sim.script] script: "), std::string::npos)
+      << ReadAll(dir_ / "hrcd.log");
   const uint64_t finished_seq = status["durable_seq"].get<uint64_t>();
   const std::string model_hash = status["run"].value("model_hash", "");
   EXPECT_EQ(model_hash.size(), 64u) << status;

@@ -16,7 +16,6 @@
 // works. A section that does not load (bad field, missing cell file) fails the plugin's
 // creation: the constructor throws, the SDK logs "plugin constructor failed: <message>"
 // and the host refuses to start ("create() returned NULL").
-#include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -47,14 +46,9 @@ class Allocation final : public hrc::sdk::Plugin {
   Allocation(const Allocation&) = delete;
   Allocation& operator=(const Allocation&) = delete;
 
-  // Fails creation: the SDK logs "plugin constructor failed: <message>" through the host.
-  // The message also goes to stderr (hrcd's log), so it is seen even where the host's log
-  // service drops it.
-  [[noreturn]] static void Refuse(const std::string& message) {
-    std::fprintf(stderr, "%s\n", message.c_str());
-    std::fflush(stderr);
-    throw std::runtime_error(message);
-  }
+  // Fails creation: the SDK logs "plugin constructor failed: <message>" through the host
+  // (hrcd: "error [hrc.allocation.hfsm] plugin constructor failed: ...") and returns NULL.
+  [[noreturn]] static void Refuse(const std::string& message) { throw std::runtime_error(message); }
 
   // [thread-safe]: setup_ is immutable after construction.
   void StartAction(const hrc::sdk::Request& r) override {

@@ -430,6 +430,7 @@ class Core::Impl {
     rs.daemon_version = HRCD_VERSION;
     rs.config = cfg.ToJson();
     rs.model_text = cfg.cell.model_text;
+    rs.tasks_text = model::TasksText(*model);
     rs.model_hash = model_hash;
     rs.plugins = json::array();
     if (host) {
@@ -547,7 +548,8 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
   for (const auto& in : model::ModelToJson(*I.model).value("inputs", json::array())) {
     if (in.value("kind", "") == "human_signal") I.human_signals.insert(in.value("name", ""));
   }
-  I.model_hash = Sha256Hex(config.cell.model_text);
+  // The model's own hash covers its tasks_file text: editing tasks.yaml is a new model.
+  I.model_hash = model::SourceHash(*I.model);
   I.state = model::InitialState(*I.model);
 
   store::Options so;

@@ -241,6 +241,7 @@ std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b) {
 nlohmann::json ToJson(const RunStart& r) {
   return {{"run", r.run},           {"daemon_version", r.daemon_version},
           {"config", r.config},     {"model_text", r.model_text},
+          {"tasks_text", r.tasks_text},
           {"model_hash", r.model_hash}, {"plugins", r.plugins},
           {"seeds", r.seeds},       {"vtime", r.vtime},
           {"wall_ns", r.wall_ns}};
@@ -254,6 +255,7 @@ Result<RunStart> RunStartFromJson(const nlohmann::json& j, uint64_t seq) {
   HRC_RETURN_IF_ERROR(rd.Str("daemon_version", &r.daemon_version));
   HRC_RETURN_IF_ERROR(rd.Obj("config", &r.config, true));
   HRC_RETURN_IF_ERROR(rd.Str("model_text", &r.model_text));
+  HRC_RETURN_IF_ERROR(rd.Str("tasks_text", &r.tasks_text, false));
   HRC_RETURN_IF_ERROR(rd.Str("model_hash", &r.model_hash));
   HRC_RETURN_IF_ERROR(rd.Arr("plugins", &r.plugins));
   HRC_RETURN_IF_ERROR(rd.Obj("seeds", &r.seeds, true));

@@ -113,7 +113,10 @@ struct RunStart {
   std::string daemon_version;
   nlohmann::json config;            // DaemonConfig::ToJson()
   std::string model_text;
-  std::string model_hash;           // hex SHA-256 of model_text
+  // The model's tasks_file text ("" when it has none): replay builds the recorded model
+  // from these two texts, never from today's files. Absent in logs before it existed.
+  std::string tasks_text;
+  std::string model_hash;           // hex SHA-256 of model_text + "\0" + tasks_text
   nlohmann::json plugins = nlohmann::json::array();  // [{id, version, kind, file, sha256}]
   nlohmann::json seeds = nlohmann::json::object();
   int64_t vtime = 0;                // virtual time at the start of the run

@@ -154,16 +154,20 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
         if (what_if) {
           m = what_if;
         } else {
-          auto cached = loaded.find(rs->model_text);
+          const std::string key = rs->model_text + '\0' + rs->tasks_text;
+          auto cached = loaded.find(key);
           if (cached != loaded.end()) {
             m = cached->second;
           } else {
-            auto lm =
-                model::LoadModelText(rs->model_text, "run_start@" + std::to_string(r.seq));
+            // Logs from before tasks_text was recorded resolve a tasks_file against
+            // the current directory.
+            auto lm = model::LoadModelText(
+                rs->model_text, "run_start@" + std::to_string(r.seq), "",
+                rs->tasks_text.empty() ? std::nullopt : std::optional<std::string>(rs->tasks_text));
             if (!lm.ok()) return lm.status().Prefixed("seq " + std::to_string(r.seq) +
                                                       ": the recorded model does not load");
             m = *lm;
-            loaded.emplace(rs->model_text, m);
+            loaded.emplace(key, m);
           }
         }
         state = model::InitialState(*m);

@@ -197,6 +197,7 @@ class Model {
   std::string name;
   std::string source_name;
   std::string source_hash_hex;
+  std::string tasks_text;  // the tasks_file's text, "" when none
   std::string source_hash_raw;  // 32 bytes
   std::vector<Domain> domains;
   std::vector<Descriptor> descriptors;

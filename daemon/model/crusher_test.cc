@@ -8,7 +8,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <set>
 #include <string>
 #include <vector>
@@ -240,6 +242,29 @@ TEST(CrusherModel, LoadsFromTheTasksFile) {
   EXPECT_TRUE(ids.count("assembly.robot.exec_T1.s1_grasp"));
   EXPECT_TRUE(ids.count("assembly.robot.exec_T1.s2_move_to_target"));
   EXPECT_TRUE(ids.count("assembly.robot.exec_T1.s3_release"));
+}
+
+// Replay builds a recorded model from its two recorded texts: no file is read, the
+// result is the same model (same hash), and the hash covers the tasks text.
+TEST(CrusherModel, LoadsFromRecordedTextsWithoutTheFiles) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  const std::string& tasks = TasksText(*m);
+  ASSERT_NE(tasks.find("T28"), std::string::npos);
+  std::ifstream f(SourceDir() + "/config/models/crusher_unit.yaml");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  // From "/": the relative tasks_file does not resolve, so only the given text can work.
+  auto nofile = LoadModelText(ss.str(), "run_start@1", "/");
+  EXPECT_FALSE(nofile.ok());
+  auto r = LoadModelText(ss.str(), "run_start@1", "/", tasks);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(SourceHash(**r), SourceHash(*m));
+  EXPECT_EQ(StateHash(**r, InitialState(**r)), StateHash(*m, InitialState(*m)));
+  std::string edited = tasks + "\n# an edit\n";
+  auto e = LoadModelText(ss.str(), "x", "/", edited);
+  ASSERT_TRUE(e.ok()) << e.status().ToString();
+  EXPECT_NE(SourceHash(**e), SourceHash(*m));
 }
 
 TEST(CrusherModel, ScriptedAllocationCompletesAll28TasksInParallelBranches) {

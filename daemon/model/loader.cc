@@ -66,8 +66,11 @@ struct TaskVars {
 
 class Loader {
  public:
-  Loader(std::string source_name, std::string base_dir)
-      : source_(std::move(source_name)), base_dir_(std::move(base_dir)) {}
+  Loader(std::string source_name, std::string base_dir,
+         std::optional<std::string> tasks_text = std::nullopt)
+      : source_(std::move(source_name)),
+        base_dir_(std::move(base_dir)),
+        given_tasks_(std::move(tasks_text)) {}
 
   Result<std::shared_ptr<const Model>> Load(std::string_view text) {
     m_ = std::make_shared<Model>();
@@ -88,6 +91,7 @@ class Loader {
       if (!LoadTasks(*tf, &tasks_text)) return Finish();
       hashed += '\0';
       hashed += tasks_text;
+      m_->tasks_text = tasks_text;
     }
     if (!errs_.empty()) return Finish();
     if (!Expand(&root, nullptr, nullptr, 0)) return Finish();
@@ -99,6 +103,7 @@ class Loader {
 
  private:
   std::string source_, base_dir_;
+  std::optional<std::string> given_tasks_;  // replaces reading the tasks_file
   std::shared_ptr<Model> m_;
   std::vector<Err> errs_;
   std::vector<TaskVars> tasks_;
@@ -138,15 +143,19 @@ class Loader {
     }
     std::string path = tf.scalar;
     if (path[0] != '/' && !base_dir_.empty()) path = base_dir_ + "/" + path;
-    std::ifstream f(path, std::ios::binary);
-    if (!f) {
-      Error(tf,
-            "cannot read tasks_file '" + path + "'; check the path (relative to the model file)");
-      return false;
+    if (given_tasks_) {
+      *text = *given_tasks_;
+    } else {
+      std::ifstream f(path, std::ios::binary);
+      if (!f) {
+        Error(tf, "cannot read tasks_file '" + path +
+                      "'; check the path (relative to the model file)");
+        return false;
+      }
+      std::stringstream ss;
+      ss << f.rdbuf();
+      *text = ss.str();
     }
-    std::stringstream ss;
-    ss << f.rdbuf();
-    *text = ss.str();
     if (std::string at = FirstInvalidUtf8(*text); !at.empty()) {
       Error(tf,
             "tasks_file " + path + ":" + at + ": this byte is not valid UTF-8; save it as UTF-8");
@@ -1793,14 +1802,18 @@ std::string FirstInvalidUtf8(std::string_view text) {
 
 }  // namespace
 
+const std::string& TasksText(const Model& model) { return model.tasks_text; }
+const std::string& SourceHash(const Model& model) { return model.source_hash_hex; }
+
 Result<std::shared_ptr<const Model>> LoadModelText(std::string_view text,
                                                    std::string_view source_name,
-                                                   const std::string& base_dir) {
+                                                   const std::string& base_dir,
+                                                   const std::optional<std::string>& tasks_text) {
   if (std::string at = FirstInvalidUtf8(text); !at.empty()) {
     return InvalidArgument(std::string(source_name) + ":" + at +
                            ": this byte is not valid UTF-8; save the model file as UTF-8");
   }
-  Loader l{std::string(source_name), base_dir};
+  Loader l{std::string(source_name), base_dir, tasks_text};
   return l.Load(text);
 }
 

@@ -40,9 +40,17 @@ Result<std::shared_ptr<const Model>> LoadModelFile(const std::string& path);
 
 // Same from text; `source_name` is used as <file> in messages and `base_dir` resolves
 // tasks_file: (empty = the current directory). Never crashes on arbitrary bytes.
-Result<std::shared_ptr<const Model>> LoadModelText(std::string_view text,
-                                                   std::string_view source_name,
-                                                   const std::string& base_dir = "");
+// `tasks_text`, when given, is used as the tasks_file's content instead of reading the
+// file (replay of a run start, which records both texts: the path may not exist there).
+Result<std::shared_ptr<const Model>> LoadModelText(
+    std::string_view text, std::string_view source_name, const std::string& base_dir = "",
+    const std::optional<std::string>& tasks_text = std::nullopt);
+
+// The tasks_file text the model was built from ("" when it has no tasks_file:). The core
+// records it in each run start beside the model text.
+const std::string& TasksText(const Model& model);
+// Hex SHA-256 of the model text and its tasks_file text: what `model differs` compares.
+const std::string& SourceHash(const Model& model);
 
 // Counts reported by `hrcctl model` and docs/task-models.md.
 struct ModelSummary {

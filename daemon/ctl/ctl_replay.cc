@@ -41,6 +41,7 @@ void AddReplayCommands(CLI::App& app, int* exit_code) {
     }
     nlohmann::json out = {{"records", rep->records}, {"inputs", rep->inputs},
                           {"steps_checked", rep->steps_checked}, {"runs", rep->runs},
+                          {"reruns_checked", rep->reruns_checked},
                           {"state_hash", rep->state_hash}};
     if (rep->divergence) {
       const auto& d = *rep->divergence;
@@ -66,7 +67,8 @@ void AddReplayCommands(CLI::App& app, int* exit_code) {
     } else {
       std::cout << "replay ok: " << rep->records << " records, " << rep->inputs
                 << " inputs folded, " << rep->steps_checked << " step records match, "
-                << rep->runs << " run(s), final state " << rep->state_hash << "\n";
+                << rep->runs << " run(s), " << rep->reruns_checked
+                << " pure-plugin result(s) re-run, final state " << rep->state_hash << "\n";
     }
     *exit_code = kExitOk;
   });

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <thread>
 #include <tuple>
 
@@ -934,6 +935,8 @@ Result<json> Core::Status() {
               {"started_seq", C.run_start_seq},
               {"model_hash", C.model_hash},
               {"cell", C.cfg.cell.name}};
+  std::error_code ec;
+  j["data_dir"] = std::filesystem::absolute(C.cfg.data_dir, ec).string();
   j["durable_seq"] = C.store->durable_seq();
   {
     std::lock_guard<std::mutex> lock(C.qmu);

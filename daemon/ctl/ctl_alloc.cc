@@ -10,8 +10,9 @@
 // A log is read with the store's reader (read-only, works beside a live daemon); the task
 // intervals come from the by_/started_/ended_ descriptors of the final state (the log
 // replayed to its end), energies and the limit from the run's recorded allocation config
-// section. Against a running daemon (--socket) these are not offered: point --data-dir at
-// its data directory instead.
+// section. Against a running daemon, `--socket PATH` (or no --data-dir: the default socket)
+// asks daemon.status for its data directory and reads the log there: a Unix socket is
+// always on this machine.
 //
 // This file also registers replay's pure re-run of allocation.allocate
 // (core::RegisterPureRerun, at static initialisation): hrcctl links it only in full
@@ -38,6 +39,11 @@
 #include "store/store.h"
 
 namespace hrc::ctl {
+
+// ctl_socket.cc: the data_dir of the daemon on `socket` ("" = default), or "" after
+// printing why (with *exit_code set).
+std::string DaemonDataDir(const std::string& socket, int* exit_code);
+
 namespace {
 
 using nlohmann::json;
@@ -60,6 +66,7 @@ struct AllocArgs {
   bool json = false;
   bool from_sim = false;
   std::string data_dir;
+  std::string socket;  // the daemon to ask for its data_dir when --data-dir is not given
   std::string policy = "greedy";
   double limit = 0.25;
   uint64_t seed = 1;
@@ -447,6 +454,13 @@ int RunAllocate(const AllocArgs& a) {
   return kExitOk;
 }
 
+// --data-dir as given, else the running daemon's (--socket or the default socket).
+bool ResolveDataDir(AllocArgs* a, int* exit_code) {
+  if (!a->data_dir.empty()) return true;
+  a->data_dir = DaemonDataDir(a->socket, exit_code);
+  return !a->data_dir.empty();
+}
+
 // kind: "gantt" or "workload".
 int RunChart(const AllocArgs& a, const std::string& kind) {
   if (!a.from_sim) {
@@ -554,8 +568,10 @@ void AddAllocCommands(CLI::App& app, int* exit_code) {
                                            : "Worker's workload over time (paper 001 Fig. 9)");
     c->add_flag("--from-sim", args->from_sim, "simulate the cell instead of reading a run's log");
     c->add_option("--data-dir", args->data_dir,
-                  "a daemon's data directory: chart its last run from the log (offline; "
-                  "no --socket form)");
+                  "a daemon's data directory: chart its last run from the log");
+    c->add_option("--socket", args->socket,
+                  "without --data-dir: the running daemon whose run to chart (default "
+                  "socket as for hrcctl status)");
     c->add_option("--config", args->config, "config directory")->capture_default_str();
     c->add_option("--cell", args->cell, "cell name")->capture_default_str();
     c->add_option("--policy", args->policy, "greedy | sequential | planned")->capture_default_str();
@@ -567,31 +583,40 @@ void AddAllocCommands(CLI::App& app, int* exit_code) {
         ->capture_default_str();
     c->add_option("--svg", args->svg, "write the chart as SVG");
     std::string k = kind;
-    c->callback([args, exit_code, k] { *exit_code = RunChart(*args, k); });
+    c->callback([args, exit_code, k] {
+      if (!args->from_sim && !ResolveDataDir(args.get(), exit_code)) return;
+      *exit_code = RunChart(*args, k);
+    });
   }
 
   auto* why = app.add_subcommand(
       "why",
       "Why a task went to its agent: the allocation decision that started it, from a "
-      "run's log (offline; no --socket form)");
+      "run's log (--data-dir DIR, or the running daemon's: --socket / the default socket)");
   why->add_option("task", args->task, "task id, e.g. T20")->required();
-  why->add_option("--data-dir", args->data_dir, "the daemon's data directory")->required();
+  why->add_option("--data-dir", args->data_dir, "the daemon's data directory");
+  why->add_option("--socket", args->socket, "without --data-dir: ask this running daemon");
   why->add_flag("--json", args->json, "JSON output");
-  why->callback([args, exit_code] { *exit_code = RunWhy(*args); });
+  why->callback([args, exit_code] {
+    if (ResolveDataDir(args.get(), exit_code)) *exit_code = RunWhy(*args);
+  });
 
   auto* al2 = app.add_subcommand("allocation", "Allocation reports of a run");
   al2->require_subcommand(1);
   auto* sum = al2->add_subcommand(
       "summary",
       "Who did which task, makespan against the sequential baseline and the lower "
-      "bound, peak workload and time over the limit (offline; no --socket form)");
-  sum->add_option("--data-dir", args->data_dir, "the daemon's data directory")->required();
+      "bound, peak workload and time over the limit (--data-dir DIR or a running daemon)");
+  sum->add_option("--data-dir", args->data_dir, "the daemon's data directory");
+  sum->add_option("--socket", args->socket, "without --data-dir: ask this running daemon");
   sum->add_option("--config", args->config,
                   "config directory, when the run records no allocation config section")
       ->capture_default_str();
   sum->add_option("--cell", args->cell, "cell name, likewise")->capture_default_str();
   sum->add_flag("--json", args->json, "JSON output");
-  sum->callback([args, exit_code] { *exit_code = RunSummary(*args); });
+  sum->callback([args, exit_code] {
+    if (ResolveDataDir(args.get(), exit_code)) *exit_code = RunSummary(*args);
+  });
 }
 
 }  // namespace

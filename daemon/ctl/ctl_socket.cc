@@ -388,3 +388,27 @@ int QueryDaemonModel(const std::string& socket, bool dot, bool as_json) {
 }
 
 }  // namespace hrc::ctl
+
+namespace hrc::ctl {
+
+// Declared in ctl_alloc.cc: the data directory of the daemon on `socket` ("" = the default
+// socket), from daemon.status. A Unix socket is always local, so the commands that read a
+// run's log (why, gantt, workload, allocation summary) then read it there, read-only,
+// beside the live daemon. On failure prints why and returns "" with *exit_code set.
+std::string DaemonDataDir(const std::string& socket, int* exit_code) {
+  Common c;
+  c.socket = socket;
+  auto client = ConnectOrSay(c, exit_code);
+  if (!client) return "";
+  auto r = CallOrSay(*client, "daemon.status", json::object(), exit_code);
+  if (!r) return "";
+  std::string dir = r->value("data_dir", std::string());
+  if (dir.empty()) {
+    std::fprintf(stderr, "hrcctl: the daemon's status names no data_dir (an older hrcd?); "
+                         "give --data-dir DIR\n");
+    *exit_code = kExitCheckFailed;
+  }
+  return dir;
+}
+
+}  // namespace hrc::ctl

@@ -40,6 +40,13 @@ class ScriptWorld final : public hrc::sdk::Plugin {
  public:
   explicit ScriptWorld(const hrc_host* h) : Plugin(h), matcher_(hrc::script::Script{}) {
     json cfg = json::parse(host().Config(), nullptr, false);
+    // hrcd loads every plugin of its directories; a cell that does not configure this
+    // world (no plugins.sim.script section: only the host's cell_dir) gets an idle one.
+    if (cfg.is_object() && !cfg.contains("script") &&
+        (cfg.empty() || (cfg.size() == 1 && cfg.contains("cell_dir")))) {
+      idle_ = true;
+      return;
+    }
     if (!cfg.is_object() || !cfg.contains("script") || !cfg["script"].is_string()) {
       throw std::runtime_error("sim.script: config needs `script: FILE` (docs/scripts.md)");
     }
@@ -58,6 +65,13 @@ class ScriptWorld final : public hrc::sdk::Plugin {
   }
 
   void StartAction(const hrc::sdk::Request& r) override {
+    if (idle_) {
+      host().Fail(r.id,
+                  "sim.script is not configured in this cell (give plugins: sim.script: "
+                  "{script: FILE} in the cell file)",
+                  host().Now());
+      return;
+    }
     std::lock_guard<std::mutex> lock(mu_);
     const std::string id = IdString(r.id);
     json args = json::parse(r.args, nullptr, false);
@@ -81,6 +95,7 @@ class ScriptWorld final : public hrc::sdk::Plugin {
   }
 
   void Deliver(std::string_view record) override {
+    if (idle_) return;
     std::lock_guard<std::mutex> lock(mu_);
     json j = json::parse(record, nullptr, false);
     if (!j.is_object()) return;
@@ -197,6 +212,7 @@ class ScriptWorld final : public hrc::sdk::Plugin {
     host().Propose("observation", p.dump(), t);
   }
 
+  bool idle_ = false;  // no script configured: answers nothing, schedules nothing
   std::mutex mu_;
   Matcher matcher_;                                  // guarded by mu_
   std::map<std::tuple<hrc_vtime, uint64_t>, Item> schedule_;  // guarded by mu_

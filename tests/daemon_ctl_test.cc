@@ -329,6 +329,43 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
   EXPECT_EQ(st["state"]["active"], json::array({"done"})) << r;
   EXPECT_EQ(st.value("hash", ""), final_hash) << r;
 
+  // events --follow against the daemon: the history from seq 1, then live events as they
+  // become durable (here the run_start of `run new`), with no gap and no duplicate.
+  const fs::path follow = dir_ / "follow.out";
+  const std::string hrcctl = (fs::path(bin_) / "daemon/ctl/hrcctl").string();
+  ASSERT_EQ(std::system(("timeout 20 " + hrcctl + " events --follow --from 1 --socket " + sock_ +
+                         " --json >" + follow.string() + " 2>&1 &")
+                            .c_str()),
+            0);
+  const uint64_t before_new = Sock("status").Json().value("durable_seq", uint64_t{0});
+  auto follow_lines = [&] {
+    std::vector<json> v;
+    std::istringstream in(ReadAll(follow));
+    for (std::string line; std::getline(in, line);) v.push_back(json::parse(line, nullptr, false));
+    return v;
+  };
+  for (int i = 0; i < 200 && follow_lines().size() < before_new; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  ASSERT_GE(follow_lines().size(), before_new) << ReadAll(follow);
+  r = Sock("run new --reason ctl-test");
+  EXPECT_EQ(r.rc, 0) << r;
+  EXPECT_EQ(r.Json().value("outcome", ""), "accepted") << r;
+  json st2 = StatusUntil(5000, [](const json& s) { return s["run"].value("number", 0) == 2; });
+  EXPECT_EQ(st2["run"].value("number", 0), 2) << st2;
+  const uint64_t run2 = st2["run"].value("started_seq", uint64_t{0});
+  EXPECT_GT(run2, before_new) << st2;
+  for (int i = 0; i < 200 && follow_lines().size() < run2; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  std::vector<json> lines = follow_lines();
+  ASSERT_GE(lines.size(), run2) << ReadAll(follow);
+  for (size_t i = 0; i < run2; ++i) {
+    ASSERT_TRUE(lines[i].is_object()) << "line " << i << ": " << ReadAll(follow);
+    EXPECT_EQ(lines[i].value("seq", uint64_t{0}), i + 1) << lines[i];
+  }
+  EXPECT_EQ(lines[run2 - 1].value("type", ""), "run_start") << lines[run2 - 1];
+
   // SIGTERM: graceful shutdown, exit 0; the log it leaves replays and verifies.
   ASSERT_EQ(kill(pid_, SIGTERM), 0);
   EXPECT_EQ(WaitExit(20000), 0) << ReadAll(dir_ / "hrcd.log");

@@ -212,7 +212,20 @@ std::vector<Act> Sim::Deliver(const json& record) {
   const std::string kind = Str(record, "kind");
   const int64_t t = record.value("vtime", int64_t{0});
   if (kind == "idle") {
-    if (!finished_) {
+    if (finished_ || last_active_.empty()) return out;  // done, or nothing live seen yet
+    // The worker is in instructing_Tk but its beginning was lost in a restart and no
+    // allocation request told it since: begin it now rather than hang.
+    bool began = false;
+    for (const auto& a : last_active_) {
+      std::string task = InstructedTask(a);
+      if (task.empty() || instructed_.count(task)) continue;
+      Act l;
+      l.note = "the worker's " + task + " began before a restart that lost it; it counts from now";
+      out.push_back(std::move(l));
+      Begin(task, t, &out);
+      began = true;
+    }
+    if (!began) {
       std::string act;
       for (const auto& a : last_active_) act += (act.empty() ? "" : ", ") + a;
       Act l;
@@ -242,8 +255,11 @@ std::vector<Act> Sim::Deliver(const json& record) {
     }
   } else if (!active.empty()) {
     awaiting_start_ = false;
-    for (const auto& a : active) {
-      std::string task = InstructedTask(a);
+  }
+  // The worker begins Tk in the step whose taken transitions enter instructing_Tk.
+  if (auto tk = record.find("taken"); tk != record.end() && tk->is_array()) {
+    for (const auto& e : *tk) {
+      std::string task = e.is_object() ? InstructedTask(Str(e, "to")) : "";
       if (!task.empty()) Begin(task, t, &out);
     }
   }
@@ -252,7 +268,7 @@ std::vector<Act> Sim::Deliver(const json& record) {
       if (!r.is_object()) continue;
       issued_[Str(r, "id")] = t;
       if (Str(r, "action") == "allocation.allocate") {
-        FromAllocationArgs(r.value("args", json()), &out);
+        FromAllocationArgs(r.value("args", json()), t, &out);
       }
     }
   }
@@ -288,7 +304,7 @@ void Sim::Begin(const std::string& task, int64_t t, std::vector<Act>* out) {
   out->push_back(std::move(p));
 }
 
-void Sim::FromAllocationArgs(const json& args, std::vector<Act>* out) {
+void Sim::FromAllocationArgs(const json& args, int64_t t, std::vector<Act>* out) {
   if (!args.is_object() || !args.contains("status") || !args["status"].is_object() ||
       !args.contains("started") || !args["started"].is_object()) {
     return;
@@ -301,7 +317,16 @@ void Sim::FromAllocationArgs(const json& args, std::vector<Act>* out) {
     if (instructed_.count(task)) continue;
     auto at = started.find("started_" + task);
     if (at == started.end() || !at->is_number_integer()) continue;
-    Begin(task, at->get<int64_t>() * kMs, out);
+    const int64_t ms = at->get<int64_t>();
+    const int64_t begun = t / kMs == ms ? t : ms * kMs;  // started is the ms floor of the entry
+    if (begun != t) {
+      Act l;
+      l.note = "the worker's " + task + " began at t=" + Seconds(begun) +
+               " s, before a restart that lost its crusher.instructed (from an allocation "
+               "request)";
+      out->push_back(std::move(l));
+    }
+    Begin(task, begun, out);
   }
 }
 

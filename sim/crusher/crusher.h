@@ -81,12 +81,13 @@ class Sim {
                           const std::string& object, const std::string& target) const;
 
   // A derived record ({"kind":"step",...} or {"kind":"idle",...}). Learns the issue time of
-  // each request; when the worker's region newly shows instructing_Tk, schedules task_done
-  // at vtime + HumanNs(Tk) and returns the crusher.instructed proposal (to make now, at the
-  // record's vtime). A task the worker is doing that this world has not seen begin (after
-  // a restart that lost its crusher.instructed) is taken from the next allocation.allocate
-  // request's args (status_Tk == human, started_Tk ms). Also returns log lines (finished,
-  // idle before the end).
+  // each request; when a taken transition of the step enters instructing_Tk, schedules
+  // task_done at vtime + HumanNs(Tk) and returns the crusher.instructed proposal (to make
+  // now, at the record's vtime). A task the worker is doing that this world has not seen
+  // begin (a restart lost its crusher.instructed) is taken from the next
+  // allocation.allocate request's args (status_Tk == human, started_Tk ms), or, if the cell
+  // goes idle first, begun at the idle time. Also returns log lines (finished, idle before
+  // the end).
   std::vector<Act> Deliver(const nlohmann::json& record);
 
   // A motion.* request "seq.index" with args {task, object, target}. Schedules its ok answer
@@ -124,7 +125,8 @@ class Sim {
   // An allocation.allocate request's args {status, started, ...}: a task whose status is
   // human and that this world has not seen begin (a restart lost its crusher.instructed)
   // began at started_Tk ms.
-  void FromAllocationArgs(const nlohmann::json& args, std::vector<Act>* out);
+  // `t` is the record's vtime (used when it is in the started ms).
+  void FromAllocationArgs(const nlohmann::json& args, int64_t t, std::vector<Act>* out);
 
   alloc::Cell cell_;
   SimConfig config_;

@@ -33,6 +33,14 @@ json Step(int64_t vtime, json active, json requests = json::array()) {
           {"finished", false}};
 }
 
+// The step in which the worker's region enters instructing_<task>.
+json Enter(int64_t vtime, const std::string& task) {
+  json j = Step(vtime, {"assembly.human.instructing_" + task, "assembly.robot.waiting"});
+  j["taken"] = {{{"edge", 1}, {"from", "assembly.human.selecting"},
+                 {"to", "assembly.human.instructing_" + task}, {"event", "allocation.allocate"}}};
+  return j;
+}
+
 constexpr int64_t kS = 1'000'000'000;
 constexpr int64_t kMs = 1'000'000;
 
@@ -135,7 +143,7 @@ TEST(CrusherSim, TheWorkerSignalsTaskDoneAfterTheirDuration) {
   Sim s = MakeSim();
   (void)s.TakeDue(0);
   const int64_t t0 = 7 * kS;
-  auto acts = s.Deliver(Step(t0, {"assembly.human.instructing_T12", "assembly.robot.waiting"}));
+  auto acts = s.Deliver(Enter(t0, "T12"));
   ASSERT_EQ(acts.size(), 1u);
   EXPECT_EQ(acts[0].event_type, "observation");
   EXPECT_EQ(acts[0].payload["name"], kInstructedName);
@@ -157,7 +165,7 @@ TEST(CrusherSim, TheWorkerSignalsTaskDoneAfterTheirDuration) {
 TEST(CrusherSim, ResumeReschedulesWhatIsPendingInOwnEvents) {
   Sim live = MakeSim();
   (void)live.TakeDue(0);
-  (void)live.Deliver(Step(2 * kS, {"assembly.human.instructing_T1"}));
+  ASSERT_EQ(live.Deliver(Enter(2 * kS, "T1")).size(), 1u);
   (void)live.Deliver(Step(3 * kS, {"assembly.human.instructing_T1"}));
   const int64_t due = *live.HumanNs("T1") + 2 * kS;
 
@@ -198,12 +206,40 @@ TEST(CrusherSim, ATaskWhoseBeginningWasLostIsTakenFromAnAllocationRequest) {
                         {"started", {{"started_T1", 0}, {"started_T12", 7000}}}}}};
   json rec = {{"kind", "step"}, {"vtime", 9 * kS}, {"requests", {req}}};  // a re-issue
   auto acts = s.Deliver(rec);
-  ASSERT_EQ(acts.size(), 1u);
-  EXPECT_EQ(acts[0].payload["name"], kInstructedName);
-  EXPECT_EQ(acts[0].payload["args"]["at_ns"], 7 * kS);
+  ASSERT_EQ(acts.size(), 2u);
+  EXPECT_NE(acts[0].note.find("before a restart that lost"), std::string::npos);
+  EXPECT_EQ(acts[1].payload["name"], kInstructedName);
+  EXPECT_EQ(acts[1].payload["args"]["at_ns"], 7 * kS);
   ASSERT_EQ(s.NextTime(), 7 * kS + *s.HumanNs("T12"));
   EXPECT_TRUE(s.Deliver(rec).empty());  // once
   EXPECT_TRUE(s.Deliver(Step(9 * kS, {"assembly.human.instructing_T12"})).empty());
+}
+
+TEST(CrusherSim, AfterARestartALostBeginningIsNotTakenFromActiveStatesButAtIdle) {
+  Sim s = MakeSim();
+  s.Resume(9 * kS, json::array({{{"type", "operator_command"}, {"vtime", 0},
+                                 {"name", "start_signal"}, {"args", json::object()}}}));
+  // A live record that still shows instructing_T12 (entered before the restart) does not
+  // say when it began: no guess from it.
+  EXPECT_TRUE(s.Deliver(Step(12 * kS, {"assembly.human.instructing_T12",
+                                       "assembly.robot.finished"})).empty());
+  EXPECT_FALSE(s.NextTime().has_value());
+  // Nothing else will tell: at idle the world begins it rather than hang.
+  auto acts = s.Deliver({{"kind", "idle"}, {"vtime", 12 * kS}});
+  ASSERT_EQ(acts.size(), 2u);
+  EXPECT_EQ(acts[1].payload["name"], kInstructedName);
+  EXPECT_EQ(s.NextTime(), 12 * kS + *s.HumanNs("T12"));
+}
+
+TEST(CrusherSim, IdleBeforeTheEndIsAnErrorButNotOnAFinishedLog) {
+  Sim s = MakeSim();
+  s.Resume(90 * kS, json::array({{{"type", "operator_command"}, {"vtime", 0},
+                                  {"name", "start_signal"}, {"args", json::object()}}}));
+  EXPECT_TRUE(s.Deliver({{"kind", "idle"}, {"vtime", 90 * kS}}).empty());  // nothing live seen
+  (void)s.Deliver(Step(91 * kS, {"assembly.human.waiting", "assembly.robot.finished"}));
+  auto acts = s.Deliver({{"kind", "idle"}, {"vtime", 91 * kS}});
+  ASSERT_EQ(acts.size(), 1u);
+  EXPECT_TRUE(acts[0].error);
 }
 
 TEST(CrusherSim, SameTimeItemsComeInOneOrderWhateverTheInsertionOrder) {
@@ -230,7 +266,7 @@ TEST(CrusherSim, ANewRunProposesTheStartSignalAgain) {
   Sim s = MakeSim();
   EXPECT_TRUE(s.Deliver(Step(0, {"idle"})).empty());  // the run start, before start_signal
   (void)s.TakeDue(0);
-  (void)s.Deliver(Step(0, {"assembly.human.instructing_T1", "assembly.robot.selecting"}));
+  (void)s.Deliver(Enter(0, "T1"));
   (void)s.Deliver(Step(50 * kS, {"idle"}));  // run.new
   ASSERT_EQ(s.NextTime(), 50 * kS);
   auto acts = s.TakeDue(50 * kS);

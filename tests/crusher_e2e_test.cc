@@ -8,7 +8,7 @@
 //  - the same seed twice gives the same final state hash;
 //  - kill -9 at seeded moments with restarts ends in the uninterrupted final state.
 // The cell file used is the shipped one with absolute paths and the policy substituted;
-// the plugin directory holds only the cell's plugins (symlinks into the build's).
+// the plugin directory is the build's (every plugin loads; the unused worlds stay idle).
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -144,18 +144,10 @@ class CrusherRun {
     if (!ReplaceOnce(&cell, "policy: greedy", "policy: " + policy))
       return ::testing::AssertionFailure() << "crusher.yaml: no `policy: greedy`";
     std::ofstream(dir_ / "crusher.yaml") << cell;
-    // Only the cell's plugins: hrcd loads every plugin of its directories, and sim.script
-    // refuses to load without a script section.
-    fs::create_directories(dir_ / "plugins");
-    for (const char* p : {"hrc_allocation.so", "sim_crusher.so", "hrc_speech.so"}) {
-      std::error_code ec;
-      fs::create_symlink(fs::path(bin_) / "hrc-plugins" / p, dir_ / "plugins" / p, ec);
-      if (ec) return ::testing::AssertionFailure() << "symlink " << p << ": " << ec.message();
-    }
     std::ofstream(dir_ / "hrcd.yaml")
         << "data_dir: " << (dir_ / "data").string() << "\n"
         << "socket: {path: " << (dir_ / "s.sock").string() << "}\n"
-        << "plugin_dirs: [" << (dir_ / "plugins").string() << "]\n"
+        << "plugin_dirs: [" << (fs::path(bin_) / "hrc-plugins").string() << "]\n"
         << "log_level: info\n"
         << "cell: " << (dir_ / "crusher.yaml").string() << "\n";
     return ::testing::AssertionSuccess();

@@ -12,9 +12,8 @@
 //
 // Each event is printed as one line "[t=12.345s] world: ..." on the configured output
 // (stdout: hrcd's log, beside the speech plugin's "[t=...] robot says: ..." lines);
-// errors also go to host().Log. Logging never throws out of a hook: a host whose log
-// service throws (hrcd at 5bb028c: Core::OnHostNotice reads the int `level` as a string)
-// would otherwise drop the rest of an Advance or fail create().
+// errors also go to host().Log. Printing and logging never throw out of a hook (a host
+// log service that threw, as hrcd's did before 431ff22, would drop the rest of an Advance).
 //
 // Thread: every hook runs on the core thread; the mutex guards the Sim because
 // StartAction and Cancel are [thread-safe] by ABI. Host calls are made without the lock.
@@ -53,9 +52,7 @@ std::optional<Sim> MakeSim(std::string_view config_text) {
   } else {
     return Sim(std::move(*cell), *c);
   }
-  // Also on stderr: the SDK logs the exception through host().Log, which may not show it.
-  std::fprintf(stderr, "%s\n", error.c_str());
-  throw std::runtime_error(error);
+  throw std::runtime_error(error);  // the SDK logs "plugin constructor failed: <error>"
 }
 
 class CrusherWorld final : public hrc::sdk::Plugin {

@@ -69,9 +69,9 @@ struct Transcript {
   std::string final_hash;
   int64_t final_vtime = 0;
   bool finished = false;
-  int task_done = 0;                 // human_signal task_done inputs
-  std::set<std::string> policies;    // result.policy of allocation results
-  int allocation_failures = 0;       // allocation.allocate answered with failure
+  int task_done = 0;               // human_signal task_done inputs
+  std::set<std::string> policies;  // result.policy of allocation results
+  int allocation_failures = 0;     // allocation.allocate answered with failure
 };
 
 Transcript Read(const fs::path& dir) {
@@ -363,7 +363,8 @@ TEST_F(CrusherSeed, DISABLED_TheSameSeedTwiceGivesTheSameTranscript) {
   Transcript ta = a.FullRun();
   Transcript tb = b.FullRun();
   ASSERT_EQ(ta.lines.size(), tb.lines.size());
-  for (size_t i = 0; i < ta.lines.size(); ++i) ASSERT_EQ(ta.lines[i], tb.lines[i]) << "record " << i;
+  for (size_t i = 0; i < ta.lines.size(); ++i)
+    ASSERT_EQ(ta.lines[i], tb.lines[i]) << "record " << i;
 }
 
 // kill -9 at seeded wall delays, restarting each time: the world resumes from its own

@@ -286,8 +286,8 @@ void Sim::Begin(const std::string& task, int64_t t, std::vector<Act>* out) {
   auto d = HumanNs(task);
   if (!d.ok()) {
     Act l;
-    l.note = "the worker was given " + task + " at t=" + Seconds(t) + " s: " +
-             d.status().message() + "; no task_done will come";
+    l.note = "the worker was given " + task + " at t=" + Seconds(t) +
+             " s: " + d.status().message() + "; no task_done will come";
     l.error = true;
     out->push_back(std::move(l));
     return;
@@ -299,8 +299,8 @@ void Sim::Begin(const std::string& task, int64_t t, std::vector<Act>* out) {
   p.payload = {{"name", kInstructedName},
                {"args", {{"task", task}, {"at_ns", t}, {"due_ns", t + *d}}}};
   const alloc::TaskSpec* spec = cell_.FindTask(task);
-  p.note = "worker starts " + task + " (" + (spec ? spec->name : "") + "), done at t=" +
-           Seconds(t + *d) + " s";
+  p.note = "worker starts " + task + " (" + (spec ? spec->name : "") +
+           "), done at t=" + Seconds(t + *d) + " s";
   out->push_back(std::move(p));
 }
 
@@ -364,8 +364,7 @@ void Sim::Start(uint64_t seq, uint32_t index, std::string_view action, const jso
     }
   }
   if (!why.empty()) {
-    why = "sim.crusher: request " + id + " " + std::string(action) + " " + args.dump() + ": " +
-          why;
+    why = "sim.crusher: request " + id + " " + std::string(action) + " " + args.dump() + ": " + why;
     a.kind = Act::Kind::kFail;
     a.payload = {{"error", why}};
     a.note = why;
@@ -375,8 +374,8 @@ void Sim::Start(uint64_t seq, uint32_t index, std::string_view action, const jso
   }
   a.kind = Act::Kind::kComplete;
   a.payload = {{"task", task}, {"step", step_name}, {"duration_ms", d / kMs}};
-  a.note = "panda: " + task + " " + step_name + " " + Str(args, "object") + " done (" +
-           Seconds(d) + " s)";
+  a.note = "panda: " + task + " " + step_name + " " + Str(args, "object") + " done (" + Seconds(d) +
+           " s)";
   schedule_[Key{base + d, kRankRequest, RequestKey(seq, index)}] = std::move(a);
 }
 

@@ -10,14 +10,13 @@
 
 #include <cstdint>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <string_view>
 #include <tuple>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/status.hpp"
 #include "plugins/allocation/cell.h"
@@ -26,12 +25,12 @@ namespace hrc::crusher {
 
 // The plugin's config section (cell file, plugins: sim.crusher:).
 struct SimConfig {
-  std::string config_dir;  // the config root (agents/, objects/, cells/). Relative paths are
-                           // relative to the cell file's directory. Default: ".."
-  std::string cell = "crusher";  // cells/<cell>/tasks.yaml, objects/<cell>.yaml. Default: crusher
-  uint64_t seed = 1;             // Default: 1
-  double spread = 0.15;          // factor uniform in [1 - spread, 1 + spread], 0 <= spread
-                                 // <= 0.9. Default: 0.15
+  std::string config_dir;         // the config root (agents/, objects/, cells/). Relative paths are
+                                  // relative to the cell file's directory. Default: ".."
+  std::string cell = "crusher";   // cells/<cell>/tasks.yaml, objects/<cell>.yaml. Default: crusher
+  uint64_t seed = 1;              // Default: 1
+  double spread = 0.15;           // factor uniform in [1 - spread, 1 + spread], 0 <= spread
+                                  // <= 0.9. Default: 0.15
   std::string output = "stdout";  // where the event lines go: stdout | stderr | none.
                                   // Default: stdout (hrcd's log, beside the speech lines)
 };
@@ -55,7 +54,7 @@ inline constexpr const char* kTaskDone = "task_done";
 struct Act {
   enum class Kind { kComplete, kFail, kPropose, kLog };
   Kind kind = Kind::kLog;
-  uint64_t seq = 0;        // kComplete / kFail: the request id
+  uint64_t seq = 0;  // kComplete / kFail: the request id
   uint32_t index = 0;
   std::string event_type;  // kPropose: human_signal | observation | operator_command
   nlohmann::json payload;  // kComplete: result; kFail: {error}; kPropose: {name, args}

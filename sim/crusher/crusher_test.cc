@@ -29,15 +29,20 @@ Sim MakeSim(double spread = 0.15, uint64_t seed = 1) {
 }
 
 json Step(int64_t vtime, json active, json requests = json::array()) {
-  return {{"kind", "step"}, {"vtime", vtime}, {"active", active}, {"requests", requests},
+  return {{"kind", "step"},
+          {"vtime", vtime},
+          {"active", active},
+          {"requests", requests},
           {"finished", false}};
 }
 
 // The step in which the worker's region enters instructing_<task>.
 json Enter(int64_t vtime, const std::string& task) {
   json j = Step(vtime, {"assembly.human.instructing_" + task, "assembly.robot.waiting"});
-  j["taken"] = {{{"edge", 1}, {"from", "assembly.human.selecting"},
-                 {"to", "assembly.human.instructing_" + task}, {"event", "allocation.allocate"}}};
+  j["taken"] = {{{"edge", 1},
+                 {"from", "assembly.human.selecting"},
+                 {"to", "assembly.human.instructing_" + task},
+                 {"event", "allocation.allocate"}}};
   return j;
 }
 
@@ -101,7 +106,8 @@ TEST(CrusherSim, ProposesTheStartSignalAtZero) {
 TEST(CrusherSim, AnswersAMotionAtIssueTimePlusItsDuration) {
   Sim s = MakeSim();
   (void)s.TakeDue(0);
-  json req = {{"id", "9.0"}, {"action", "motion.grasp"},
+  json req = {{"id", "9.0"},
+              {"action", "motion.grasp"},
               {"args", {{"task", "T1"}, {"object", "shaft"}, {"target", ""}}}};
   EXPECT_TRUE(s.Deliver(Step(2 * kS, {"assembly.robot.exec_T1.s1_grasp"}, {req})).empty());
   s.Start(9, 0, "motion.grasp", req["args"], 5 * kS);  // host time later: issue time wins
@@ -126,8 +132,7 @@ TEST(CrusherSim, RefusesARequestItCannotAnswerOneSecondLater) {
   ASSERT_EQ(due.size(), 1u);
   EXPECT_EQ(due[0].kind, Act::Kind::kFail);
   EXPECT_TRUE(due[0].error);
-  EXPECT_NE(due[0].payload["error"].get<std::string>().find("4.1 motion.screw"),
-            std::string::npos);
+  EXPECT_NE(due[0].payload["error"].get<std::string>().find("4.1 motion.screw"), std::string::npos);
 }
 
 TEST(CrusherSim, CancelDropsTheAnswer) {
@@ -170,10 +175,14 @@ TEST(CrusherSim, ResumeReschedulesWhatIsPendingInOwnEvents) {
   const int64_t due = *live.HumanNs("T1") + 2 * kS;
 
   Sim r = MakeSim();
-  json events = json::array(
-      {{{"type", "operator_command"}, {"vtime", 0}, {"name", "start_signal"}, {"args", json::object()}},
-       {{"type", "observation"}, {"vtime", 2 * kS}, {"name", kInstructedName},
-        {"args", {{"task", "T1"}, {"at_ns", 2 * kS}}}}});
+  json events = json::array({{{"type", "operator_command"},
+                              {"vtime", 0},
+                              {"name", "start_signal"},
+                              {"args", json::object()}},
+                             {{"type", "observation"},
+                              {"vtime", 2 * kS},
+                              {"name", kInstructedName},
+                              {"args", {{"task", "T1"}, {"at_ns", 2 * kS}}}}});
   r.Resume(3 * kS, events);
   ASSERT_EQ(r.NextTime(), due);
   EXPECT_EQ(r.TakeDue(due)[0].payload.dump(), live.TakeDue(due)[0].payload.dump());
@@ -184,7 +193,9 @@ TEST(CrusherSim, ResumeReschedulesWhatIsPendingInOwnEvents) {
   // A task_done already recorded is not pending; no start_signal recorded: it comes now.
   Sim q = MakeSim();
   events.erase(0);
-  events.push_back({{"type", "human_signal"}, {"vtime", due}, {"name", "task_done"},
+  events.push_back({{"type", "human_signal"},
+                    {"vtime", due},
+                    {"name", "task_done"},
                     {"args", {{"task", "T1"}}}});
   q.Resume(due, events);
   ASSERT_EQ(q.NextTime(), due);
@@ -197,13 +208,18 @@ TEST(CrusherSim, ATaskWhoseBeginningWasLostIsTakenFromAnAllocationRequest) {
   // A restart lost crusher.instructed T12 (begun at 7 s); the robot's next allocation
   // request says status_T12 == human, started_T12 == 7000 ms.
   Sim s = MakeSim();
-  s.Resume(9 * kS, json::array({{{"type", "operator_command"}, {"vtime", 0},
-                                 {"name", "start_signal"}, {"args", json::object()}}}));
+  s.Resume(9 * kS, json::array({{{"type", "operator_command"},
+                                 {"vtime", 0},
+                                 {"name", "start_signal"},
+                                 {"args", json::object()}}}));
   EXPECT_FALSE(s.NextTime().has_value());
-  json req = {{"id", "40.0"}, {"action", "allocation.allocate"},
-              {"args", {{"agent", "robot"}, {"now", 9000},
-                        {"status", {{"status_T1", "done"}, {"status_T12", "human"}}},
-                        {"started", {{"started_T1", 0}, {"started_T12", 7000}}}}}};
+  json req = {{"id", "40.0"},
+              {"action", "allocation.allocate"},
+              {"args",
+               {{"agent", "robot"},
+                {"now", 9000},
+                {"status", {{"status_T1", "done"}, {"status_T12", "human"}}},
+                {"started", {{"started_T1", 0}, {"started_T12", 7000}}}}}};
   json rec = {{"kind", "step"}, {"vtime", 9 * kS}, {"requests", {req}}};  // a re-issue
   auto acts = s.Deliver(rec);
   ASSERT_EQ(acts.size(), 2u);
@@ -217,12 +233,15 @@ TEST(CrusherSim, ATaskWhoseBeginningWasLostIsTakenFromAnAllocationRequest) {
 
 TEST(CrusherSim, AfterARestartALostBeginningIsNotTakenFromActiveStatesButAtIdle) {
   Sim s = MakeSim();
-  s.Resume(9 * kS, json::array({{{"type", "operator_command"}, {"vtime", 0},
-                                 {"name", "start_signal"}, {"args", json::object()}}}));
+  s.Resume(9 * kS, json::array({{{"type", "operator_command"},
+                                 {"vtime", 0},
+                                 {"name", "start_signal"},
+                                 {"args", json::object()}}}));
   // A live record that still shows instructing_T12 (entered before the restart) does not
   // say when it began: no guess from it.
-  EXPECT_TRUE(s.Deliver(Step(12 * kS, {"assembly.human.instructing_T12",
-                                       "assembly.robot.finished"})).empty());
+  EXPECT_TRUE(
+      s.Deliver(Step(12 * kS, {"assembly.human.instructing_T12", "assembly.robot.finished"}))
+          .empty());
   EXPECT_FALSE(s.NextTime().has_value());
   // Nothing else will tell: at idle the world begins it rather than hang.
   auto acts = s.Deliver({{"kind", "idle"}, {"vtime", 12 * kS}});
@@ -233,8 +252,10 @@ TEST(CrusherSim, AfterARestartALostBeginningIsNotTakenFromActiveStatesButAtIdle)
 
 TEST(CrusherSim, IdleBeforeTheEndIsAnErrorButNotOnAFinishedLog) {
   Sim s = MakeSim();
-  s.Resume(90 * kS, json::array({{{"type", "operator_command"}, {"vtime", 0},
-                                  {"name", "start_signal"}, {"args", json::object()}}}));
+  s.Resume(90 * kS, json::array({{{"type", "operator_command"},
+                                  {"vtime", 0},
+                                  {"name", "start_signal"},
+                                  {"args", json::object()}}}));
   EXPECT_TRUE(s.Deliver({{"kind", "idle"}, {"vtime", 90 * kS}}).empty());  // nothing live seen
   (void)s.Deliver(Step(91 * kS, {"assembly.human.waiting", "assembly.robot.finished"}));
   auto acts = s.Deliver({{"kind", "idle"}, {"vtime", 91 * kS}});
@@ -275,8 +296,8 @@ TEST(CrusherSim, ANewRunProposesTheStartSignalAgain) {
 }
 
 TEST(CrusherConfig, ResolvesConfigDirAgainstTheCellFileAndChecksFields) {
-  auto c = ParseSimConfig({{"cell_dir", "/x/config/cells"}, {"config_dir", ".."},
-                           {"seed", 3}, {"spread", 0.2}});
+  auto c = ParseSimConfig(
+      {{"cell_dir", "/x/config/cells"}, {"config_dir", ".."}, {"seed", 3}, {"spread", 0.2}});
   ASSERT_TRUE(c.ok()) << c.status().ToString();
   EXPECT_EQ(c->config_dir, "/x/config");
   EXPECT_EQ(c->cell, "crusher");

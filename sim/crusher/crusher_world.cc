@@ -19,12 +19,11 @@
 // StartAction and Cancel are [thread-safe] by ABI. Host calls are made without the lock.
 #include <cstdio>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hrc/plugin.hpp"
 #include "plugins/allocation/cell.h"
@@ -47,8 +46,8 @@ std::optional<Sim> MakeSim(std::string_view config_text) {
   if (!c.ok()) {
     error = c.status().message() + " (sim/crusher/README.md)";
   } else if (auto cell = hrc::alloc::LoadCell(c->config_dir, c->cell); !cell.ok()) {
-    error = "sim.crusher: loading cell '" + c->cell + "' from config_dir " + c->config_dir +
-            ": " + cell.status().message();
+    error = "sim.crusher: loading cell '" + c->cell + "' from config_dir " + c->config_dir + ": " +
+            cell.status().message();
   } else {
     return Sim(std::move(*cell), *c);
   }
@@ -73,8 +72,10 @@ class CrusherWorld final : public hrc::sdk::Plugin {
     if (!args.is_object()) args = json::object();
     const hrc_vtime now = host().Now();
     if (!sim_) {
-      host().Fail(r.id, "sim.crusher is not configured in this cell (no plugins: sim.crusher: "
-                  "section in the cell file)", now);
+      host().Fail(r.id,
+                  "sim.crusher is not configured in this cell (no plugins: sim.crusher: "
+                  "section in the cell file)",
+                  now);
       return;
     }
     std::lock_guard<std::mutex> lock(mu_);
@@ -150,8 +151,8 @@ class CrusherWorld final : public hrc::sdk::Plugin {
   // One event line; an error also goes to the host's log. Never throws.
   void Print(hrc_vtime t, const std::string& note, bool error = false) noexcept {
     try {
-      const std::string line = "[t=" + hrc::crusher::Seconds(t) + "s] world: " +
-                               (error ? "ERROR " : "") + note;
+      const std::string line =
+          "[t=" + hrc::crusher::Seconds(t) + "s] world: " + (error ? "ERROR " : "") + note;
       if (out_ != nullptr) {
         std::lock_guard<std::mutex> lock(out_mu_);
         std::fprintf(out_, "%s\n", line.c_str());
@@ -169,12 +170,16 @@ class CrusherWorld final : public hrc::sdk::Plugin {
 };
 
 inline constexpr const char* kCrusherActions[] = {
-    "motion.move_to_object", "motion.grasp", "motion.move_to_target",
-    "motion.release",        "motion.screw", "motion.connect",
+    "motion.move_to_object",
+    "motion.grasp",
+    "motion.move_to_target",
+    "motion.release",
+    "motion.screw",
+    "motion.connect",
     nullptr,
 };
-inline constexpr const char* kCrusherEvents[] = {"human_signal", "observation",
-                                                 "operator_command", nullptr};
+inline constexpr const char* kCrusherEvents[] = {"human_signal", "observation", "operator_command",
+                                                 nullptr};
 
 }  // namespace
 

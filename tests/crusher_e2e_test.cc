@@ -153,9 +153,10 @@ class CrusherRun {
     return ::testing::AssertionSuccess();
   }
 
-  void Start() {
+  void Start(const std::vector<std::string>& extra = {}) {
     std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
                                      (dir_ / "hrcd.yaml").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -337,7 +338,10 @@ INSTANTIATE_TEST_SUITE_P(Policies, CrusherE2E,
 
 using CrusherSeed = CrusherBase;
 
-TEST_F(CrusherSeed, TheSameSeedTwiceGivesTheSameFinalState) {
+// DESIGN.md: the log's order is a function of the seed, not of thread scheduling. Two
+// allocation answers of one step at one virtual time come back from two worker threads in
+// either order; the core logs them in request order (daemon/core/core.cc, FoldReady).
+TEST_F(CrusherSeed, TheSameSeedTwiceGivesTheSameTranscript) {
   CrusherRun a(src_, bin_, base_ / "a");
   CrusherRun b(src_, bin_, base_ / "b");
   ASSERT_TRUE(a.Configure("greedy"));
@@ -348,20 +352,6 @@ TEST_F(CrusherSeed, TheSameSeedTwiceGivesTheSameFinalState) {
   ASSERT_TRUE(tb.finished) << b.LogTail();
   EXPECT_EQ(ta.final_hash, tb.final_hash);
   EXPECT_EQ(ta.final_vtime, tb.final_vtime);
-  EXPECT_EQ(ta.lines.size(), tb.lines.size());
-}
-
-// The stronger property of DESIGN.md ("the log's order is a function of the seed, not of
-// thread scheduling"). DISABLED: two allocation results of one step at the same vtime
-// are ordered by arrival (the core's per-source counter), so the two agents' answers can
-// swap places between runs; the final state is the same.
-TEST_F(CrusherSeed, DISABLED_TheSameSeedTwiceGivesTheSameTranscript) {
-  CrusherRun a(src_, bin_, base_ / "a");
-  CrusherRun b(src_, bin_, base_ / "b");
-  ASSERT_TRUE(a.Configure("greedy"));
-  ASSERT_TRUE(b.Configure("greedy"));
-  Transcript ta = a.FullRun();
-  Transcript tb = b.FullRun();
   ASSERT_EQ(ta.lines.size(), tb.lines.size());
   for (size_t i = 0; i < ta.lines.size(); ++i)
     ASSERT_EQ(ta.lines[i], tb.lines[i]) << "record " << i;
@@ -379,14 +369,16 @@ TEST_F(CrusherSeed, KillNineAndRestartEndsInTheSameFinalState) {
   CrusherRun run(src_, bin_, base_ / "killed");
   ASSERT_TRUE(run.Configure("greedy"));
   // Each round: start, wait a seeded wall delay, kill -9; a kill counts if the log was not
-  // finished after it.
+  // finished after it. The run is paced at 40 virtual seconds per wall second (the 91 s
+  // assembly takes about 2.3 s of wall time in all), so the kills land inside it on a fast
+  // machine as on a loaded one; at full speed it finishes before the first kill.
   std::mt19937 rng(20261214);
-  std::uniform_int_distribution<int> delay_ms(300, 900);  // hrcd opens in 0.3-0.6 s
+  std::uniform_int_distribution<int> delay_ms(300, 900);  // hrcd opens in 0.05-0.6 s
   int kills = 0;
   bool done = false;
   std::string seen;
   for (int round = 0; round < 40 && !done; ++round) {
-    run.Start();
+    run.Start({"--realtime", "--time-scale", "40"});
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
     run.Kill();
     Transcript now = Read(run.data());

@@ -76,6 +76,7 @@ struct Item {
   json notice;                  // kNotice: discard record payload
   std::optional<rpc::ControlDone> done;  // socket control request
   std::string control;          // "pause" | "resume" | "abort" | "run.new" | ""
+  uint64_t arrival = 0;         // enqueue order: the last tie-break only (see FoldReady)
 };
 
 class Core::Impl {
@@ -101,7 +102,8 @@ class Core::Impl {
   std::mutex qmu;
   std::condition_variable qcv;
   std::deque<Item> queue;                 // guarded by qmu
-  std::map<std::string, uint64_t> counters;  // per-source counters; qmu
+  std::map<std::string, uint64_t> counters;  // per-source counters of folded inputs; core thread
+  uint64_t arrivals = 0;                     // enqueue order; qmu
   bool stopping = false;                  // qmu
   std::set<RequestId> messages_in_flight;  // qmu
   std::set<RequestId> nonworld_in_flight;  // qmu
@@ -159,7 +161,7 @@ class Core::Impl {
         return;
       }
     }
-    if (it.kind == Item::kInput) it.input.counter = counters[it.input.source]++;
+    it.arrival = arrivals++;
     queue.push_back(std::move(it));
     qcv.notify_all();
   }
@@ -303,7 +305,7 @@ class Core::Impl {
         it.input.request = id;
         it.input.outcome = "failure";
         it.input.result = {{"error", st.message()}};
-        it.input.counter = counters["core"]++;
+        it.arrival = arrivals++;
         queue.push_back(std::move(it));
       }
     }
@@ -332,10 +334,22 @@ class Core::Impl {
 
   // Folds `ready` (sorted) as one group commit and releases its effects.
   hrc::Status FoldReady() {
-    std::sort(ready.begin(), ready.end(), [](const Item& a, const Item& b) {
-      return std::tie(a.input.vtime, a.input.source, a.input.counter) <
-             std::tie(b.input.vtime, b.input.source, b.input.counter);
-    });
+    // Order: virtual time, source, then for action results their request id — several
+    // results of one plugin at one virtual time (two agents' allocation answers) arrive in
+    // thread order, which must not reach the log — then arrival (one source's own proposals
+    // come from one thread in its order). The recorded counter is assigned here, after the
+    // sort, so it too is a function of the inputs, not of threads.
+    auto key = [](const Item& i) {
+      const bool result = i.kind == Item::kInput && i.input.type == rt::kActionResult;
+      return std::make_tuple(i.input.vtime, std::cref(i.input.source), result ? 1 : 0,
+                             result ? i.input.request.seq : 0,
+                             result ? i.input.request.index : 0u, i.arrival);
+    };
+    std::sort(ready.begin(), ready.end(),
+              [&](const Item& a, const Item& b) { return key(a) < key(b); });
+    for (auto& it : ready) {
+      if (it.kind == Item::kInput) it.input.counter = counters[it.input.source]++;
+    }
     std::vector<std::pair<uint16_t, std::string>> recs;
     std::vector<Effects> effects;
     std::vector<std::pair<rpc::ControlDone, json>> dup_answers;
@@ -507,7 +521,8 @@ class Core::Impl {
     if (!t) return false;
     int64_t target = std::max(*t, self->now_.load());
     if (cfg.realtime) {
-      auto due = wall_start + std::chrono::nanoseconds(target - vtime_start);
+      const int64_t scale = static_cast<int64_t>(std::max<uint64_t>(cfg.time_scale, 1));
+      auto due = wall_start + std::chrono::nanoseconds((target - vtime_start) / scale);
       std::unique_lock<std::mutex> lock(qmu);
       qcv.wait_until(lock, due, [&] { return stopping || !queue.empty(); });
       if (stopping || !queue.empty()) return true;  // come back later

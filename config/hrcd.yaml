@@ -21,4 +21,5 @@ watchdog:
   max_hangs: 3                    # Default: 3
 log_level: info                   # Default: info
 realtime: false                   # Default: false (virtual time runs ahead)
+time_scale: 1                     # with realtime: virtual seconds per wall second. Default: 1
 cell: cells/table_script.yaml     # required

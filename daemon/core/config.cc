@@ -236,7 +236,7 @@ Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::strin
   HRC_RETURN_IF_ERROR(CheckKeys(file, root, "",
                                 {"data_dir", "socket", "control_uids", "durability", "snapshot",
                                  "queue", "plugin_dirs", "watchdog", "log_level", "cell",
-                                 "realtime"}));
+                                 "realtime", "time_scale"}));
   if (root["data_dir"]) {
     auto v = GetString(file, root, "data_dir", "data_dir");
     if (!v.ok()) return v.status();
@@ -349,6 +349,15 @@ Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::strin
     if (!v.ok()) return v.status();
     d.realtime = *v;
   }
+  if (root["time_scale"]) {
+    auto v = GetUint(file, root["time_scale"], "time_scale");
+    if (!v.ok()) return v.status();
+    if (*v < 1 || *v > 1000000) {
+      return InvalidArgument(Where(file, root["time_scale"], "time_scale") +
+                             ": must be 1..1000000 (virtual seconds per wall second)");
+    }
+    d.time_scale = *v;
+  }
   return d;
 }
 
@@ -378,6 +387,13 @@ Result<DaemonConfig> LoadConfig(const Overrides& o) {
   if (o.socket_path) d->socket_path = fs::absolute(*o.socket_path).lexically_normal();
   if (o.cell_file) d->cell_file = fs::absolute(*o.cell_file).lexically_normal();
   if (o.realtime) d->realtime = *o.realtime;
+  if (o.time_scale) {
+    if (*o.time_scale < 1 || *o.time_scale > 1000000) {
+      return InvalidArgument("--time-scale must be 1..1000000, got " +
+                             std::to_string(*o.time_scale));
+    }
+    d->time_scale = *o.time_scale;
+  }
   if (o.log_level) d->log_level = *o.log_level;
   if (!o.plugin_dirs.empty()) {
     d->plugin_dirs.clear();
@@ -410,6 +426,7 @@ nlohmann::json DaemonConfig::ToJson() const {
   j["watchdog"] = {{"hang_ms", watchdog_hang_ms}, {"max_hangs", watchdog_max_hangs}};
   j["log_level"] = log_level;
   j["realtime"] = realtime;
+  j["time_scale"] = time_scale;
   nlohmann::json routes = nlohmann::json::array();
   for (const auto& r : cell.routes) routes.push_back({{"match", r.match}, {"plugin", r.plugin}});
   j["cell"] = {{"file", cell.file},        {"name", cell.name},

@@ -77,6 +77,9 @@ struct DaemonConfig {
   // `realtime`: virtual time follows the wall clock (demonstrations). Default: false
   // (a world plugin's virtual time runs as fast as the cell can go).
   bool realtime = false;
+  // `time_scale`: with realtime, virtual seconds per wall second (10 = ten times faster
+  // than life; demonstrations and tests that must act while a cell runs). Default: 1
+  uint64_t time_scale = 1;
 
   CellConfig cell;  // parsed from cell_file
 
@@ -91,6 +94,7 @@ struct Overrides {
   std::optional<std::string> socket_path;  // --socket
   std::optional<std::string> cell_file;    // --cell
   std::optional<bool> realtime;            // --realtime
+  std::optional<uint64_t> time_scale;      // --time-scale
   std::optional<std::string> log_level;    // --log-level
   std::vector<std::string> plugin_dirs;    // --plugin-dir (repeatable): replaces plugin_dirs
 };

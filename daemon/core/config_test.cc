@@ -94,6 +94,23 @@ TEST_F(ConfigTest, ErrorsNameFileLineField) {
       << cell.status().message();
 }
 
+TEST_F(ConfigTest, TimeScale) {
+  std::string f = Write("t.yaml", "time_scale: 50\nrealtime: true\n");
+  auto r = ParseDaemonConfig("time_scale: 50\nrealtime: true\n", f);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->time_scale, 50u);
+  EXPECT_TRUE(r->realtime);
+  EXPECT_EQ(r->ToJson()["time_scale"], 50);
+  EXPECT_EQ(ParseDaemonConfig("realtime: true\n", f)->time_scale, 1u);  // the default
+  r = ParseDaemonConfig("\ntime_scale: 0\n", f);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find(":2: time_scale: must be 1..1000000"), std::string::npos)
+      << r.status().message();
+  r = ParseDaemonConfig("time_scale: fast\n", f);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("time_scale"), std::string::npos);
+}
+
 TEST_F(ConfigTest, LocateOrder) {
   Overrides o;
   o.config_file = "/nonexistent/x.yaml";

@@ -58,6 +58,9 @@ int main(int argc, char** argv) {
   app.add_flag("--check-config", check, "validate the config, cell and model, then exit");
   app.add_flag("--new-run", new_run, "begin a new run (a new run-start record)");
   app.add_flag("--realtime", realtime, "virtual time follows the wall clock");
+  uint64_t time_scale = 0;
+  app.add_option("--time-scale", time_scale,
+                 "with --realtime: virtual seconds per wall second (default 1)");
   CLI11_PARSE(app, argc, argv);
   // Line-buffered even into a file: plugins (speech) print on stdout too, and a
   // log followed with tail -F must show each line as it happens.
@@ -68,6 +71,7 @@ int main(int argc, char** argv) {
   if (!cell.empty()) o.cell_file = cell;
   if (!log_level.empty()) o.log_level = log_level;
   if (realtime) o.realtime = true;
+  if (time_scale > 0) o.time_scale = time_scale;
 
   auto cfg = hrc::core::LoadConfig(o);
   if (!cfg.ok()) {

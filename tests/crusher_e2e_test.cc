@@ -13,11 +13,14 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -151,6 +154,21 @@ class CrusherRun {
         << "log_level: info\n"
         << "cell: " << (dir_ / "crusher.yaml").string() << "\n";
     return ::testing::AssertionSuccess();
+  }
+
+  // Whether hrcd accepts connections on its socket (it listens once the log is folded and
+  // the plugins are loaded). A connect, not the file: kill -9 leaves a stale file behind.
+  bool Serving() const {
+    const std::string path = (dir_ / "s.sock").string();
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    if (path.size() >= sizeof a.sun_path) return false;
+    std::memcpy(a.sun_path, path.c_str(), path.size() + 1);
+    int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) return false;
+    const bool ok = ::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+    ::close(fd);
+    return ok;
   }
 
   void Start(const std::vector<std::string>& extra = {}) {
@@ -373,12 +391,17 @@ TEST_F(CrusherSeed, KillNineAndRestartEndsInTheSameFinalState) {
   // assembly takes about 2.3 s of wall time in all), so the kills land inside it on a fast
   // machine as on a loaded one; at full speed it finishes before the first kill.
   std::mt19937 rng(20261214);
-  std::uniform_int_distribution<int> delay_ms(300, 900);  // hrcd opens in 0.05-0.6 s
+  std::uniform_int_distribution<int> delay_ms(50, 400);
   int kills = 0;
   bool done = false;
   std::string seen;
   for (int round = 0; round < 40 && !done; ++round) {
     run.Start({"--realtime", "--time-scale", "40"});
+    // The delay counts from the moment hrcd serves (its socket exists): opening takes
+    // 0.05 s here and over a second under the sanitizers.
+    for (int i = 0; i < 1500 && !run.Serving(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
     run.Kill();
     Transcript now = Read(run.data());

@@ -202,7 +202,9 @@ TEST_F(DaemonTest, SequenceOneRunsToCompletionAndVerifies) {
 
   // A second start on the finished log resumes (no new run) and stops cleanly.
   Start();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (int i = 0; i < 1000 && !fs::exists(dir_ / "s.sock"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // serving (slow under ASan)
+  }
   kill(pid_, SIGTERM);
   EXPECT_EQ(Wait(10000), 0) << Slurp(dir_ / "hrcd.log");
   Transcript again = Read(dir_ / "data");

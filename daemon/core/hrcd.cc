@@ -44,6 +44,16 @@ void Notify(const char* msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Signals are taken by one thread with sigwait; every other thread blocks them. Blocked
+  // first thing, so a SIGTERM that comes while the config loads or the log folds waits
+  // and then stops the daemon gracefully instead of killing it.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
   CLI::App app{"hrcd — event-sourced daemon for human-robot collaborative assembly cells", "hrcd"};
   hrc::core::Overrides o;
   std::string config, data_dir, socket_path, cell, log_level;
@@ -101,14 +111,6 @@ int main(int argc, char** argv) {
                 cfg->cell.name.c_str(), s.name.c_str(), s.control_states, s.edges);
     return 0;
   }
-
-  // Signals are taken by one thread with sigwait; every other thread blocks them.
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGTERM);
-  sigaddset(&set, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &set, nullptr);
-  signal(SIGPIPE, SIG_IGN);
 
   hrc::core::CoreOptions co;
   co.new_run = new_run;

@@ -33,25 +33,15 @@
 #include "daemon/core/replay.h"
 #include "plugins/allocation/cell.h"
 #include "store/store.h"
-
-extern char** environ;
+#include "tests/e2e_log.h"
+#include "tests/e2e_util.h"
 
 namespace hrc::core {
 namespace {
 namespace fs = std::filesystem;
+using e2e::Env;
+using e2e::Slurp;
 using nlohmann::json;
-
-std::string Env(const char* n) {
-  const char* v = std::getenv(n);
-  return v ? v : "";
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // Replaces the one occurrence of `from` in `*s`; false if it is not there.
 bool ReplaceOnce(std::string* s, const std::string& from, const std::string& to) {
@@ -79,23 +69,11 @@ struct Transcript {
 
 Transcript Read(const fs::path& dir) {
   Transcript t;
-  store::Options o;
-  o.dir = dir.string();
-  o.read_only = true;
-  auto st = store::Store::Open(o);
-  if (!st.ok()) return t;
-  auto rd = (*st)->ReadFrom(1);
-  if (!rd.ok()) return t;
   std::set<std::string> alloc_ids;  // request ids of allocation.allocate
-  store::Record r;
-  while (true) {
-    auto more = (*rd)->Next(&r);
-    if (!more.ok() || !*more) break;
-    auto p = json::parse(r.payload, nullptr, false);
-    if (!p.is_object()) continue;
+  e2e::ForEachRecord(dir, [&](const store::Record& r, const json& p) {
+    if (!p.is_object()) return;
     if (ClassOf(r.type) == RecordClass::kInput || r.type == rt::kStep) {
-      t.lines.push_back(std::to_string(r.seq) + " " + std::string(TypeName(r.type)) + " " +
-                        CanonicalForDump(r.type, p).dump());
+      t.lines.push_back(e2e::TranscriptLine(r, p));
     }
     if (r.type == rt::kStep) {
       t.final_hash = p.value("state_hash", "");
@@ -113,7 +91,7 @@ Transcript Read(const fs::path& dir) {
         t.policies.insert(res["policy"].get<std::string>());
       }
     }
-  }
+  });
   return t;
 }
 
@@ -158,36 +136,14 @@ class CrusherRun {
 
   // Whether hrcd accepts connections on its socket (it listens once the log is folded and
   // the plugins are loaded). A connect, not the file: kill -9 leaves a stale file behind.
-  bool Serving() const {
-    const std::string path = (dir_ / "s.sock").string();
-    sockaddr_un a{};
-    a.sun_family = AF_UNIX;
-    if (path.size() >= sizeof a.sun_path) return false;
-    std::memcpy(a.sun_path, path.c_str(), path.size() + 1);
-    int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (fd < 0) return false;
-    const bool ok = ::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
-    ::close(fd);
-    return ok;
-  }
+  bool Serving() const { return e2e::Connectable(dir_ / "s.sock"); }
 
   void Start(const std::vector<std::string>& extra = {}) {
     std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
                                      (dir_ / "hrcd.yaml").string()};
     args.insert(args.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    std::string log = (dir_ / "hrcd.log").string();
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    pid_t pid = 0;
-    int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    EXPECT_EQ(rc, 0) << "spawn " << argv[0];
-    pid_ = pid;
+    pid_ = e2e::SpawnLogged(args, dir_ / "hrcd.log");
+    EXPECT_GT(pid_, 0) << "spawn " << args[0];
   }
 
   // Starts hrcd on the log as it is, reads `hrcctl state --json`, stops it.
@@ -216,16 +172,9 @@ class CrusherRun {
 
   // The exit status, or -1 on timeout.
   int Wait(int timeout_ms) {
-    auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    while (std::chrono::steady_clock::now() < end) {
-      int st = 0;
-      if (waitpid(pid_, &st, WNOHANG) == pid_) {
-        pid_ = 0;
-        return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return -1;
+    const int rc = e2e::WaitExit(pid_, timeout_ms);
+    if (rc >= 0) pid_ = 0;
+    return rc;
   }
 
   // Polls the log until its last step is the model's final state (or the daemon exits).

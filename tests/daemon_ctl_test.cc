@@ -27,23 +27,13 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
+#include "tests/e2e_util.h"
 
 namespace {
 namespace fs = std::filesystem;
+using hrc::e2e::Env;
+using hrc::e2e::Slurp;
 using nlohmann::json;
-
-std::string Env(const char* n) {
-  const char* v = std::getenv(n);
-  return v ? v : "";
-}
-
-std::string ReadAll(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // One hrcctl run: its exit code, stdout and stderr.
 struct CtlRun {
@@ -101,31 +91,15 @@ class DaemonCtlTest : public ::testing::Test {
   void StartDaemon() {
     std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
                                      (dir_ / "hrcd.yaml").string()};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    const std::string log = (dir_ / "hrcd.log").string();
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    const int rc = posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    ASSERT_EQ(rc, 0) << "spawn " << argv[0];
+    pid_ = hrc::e2e::SpawnLogged(args, dir_ / "hrcd.log");
+    ASSERT_GT(pid_, 0) << "spawn " << args[0];
   }
 
   // Waits for hrcd to exit; its exit status (128+signal if killed), or -1 after timeout_ms.
   int WaitExit(int timeout_ms) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    while (std::chrono::steady_clock::now() < end) {
-      int st = 0;
-      if (waitpid(pid_, &st, WNOHANG) == pid_) {
-        pid_ = 0;
-        return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return -1;
+    const int rc = hrc::e2e::WaitExit(pid_, timeout_ms);
+    if (rc >= 0) pid_ = 0;
+    return rc;
   }
 
   // Runs the built hrcctl with `args` (already shell-safe: temp paths and fixed words).
@@ -136,8 +110,8 @@ class DaemonCtlTest : public ::testing::Test {
     const int st = std::system(cmd.c_str());
     CtlRun r;
     r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    r.out = ReadAll(out);
-    r.err = ReadAll(err);
+    r.out = Slurp(out);
+    r.err = Slurp(err);
     return r;
   }
 
@@ -169,7 +143,7 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
 
   // status: served, protocol version 1, something durable.
   json status = StatusUntil(20000, [](const json& s) { return s.is_object(); });
-  ASSERT_TRUE(status.is_object()) << "hrcd never answered status\n" << ReadAll(dir_ / "hrcd.log");
+  ASSERT_TRUE(status.is_object()) << "hrcd never answered status\n" << Slurp(dir_ / "hrcd.log");
   EXPECT_EQ(status.value("protocol_version", 0), 1) << status;
   ASSERT_TRUE(status["durable_seq"].is_number_unsigned()) << status;
   EXPECT_GT(status["durable_seq"].get<uint64_t>(), 0u) << status;
@@ -178,11 +152,11 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
 
   // Let sequence 1 finish (virtual time: at once) so every later answer is deterministic.
   status = StatusUntil(20000, [](const json& s) { return s.value("finished", false); });
-  ASSERT_TRUE(status.value("finished", false)) << status << ReadAll(dir_ / "hrcd.log");
+  ASSERT_TRUE(status.value("finished", false)) << status << Slurp(dir_ / "hrcd.log");
   // A plugin's log line reaches hrcd's log with its id and level (the script world notes
   // each step of sequence 1 at info).
-  EXPECT_NE(ReadAll(dir_ / "hrcd.log").find("info [sim.script] script: "), std::string::npos)
-      << ReadAll(dir_ / "hrcd.log");
+  EXPECT_NE(Slurp(dir_ / "hrcd.log").find("info [sim.script] script: "), std::string::npos)
+      << Slurp(dir_ / "hrcd.log");
   const uint64_t finished_seq = status["durable_seq"].get<uint64_t>();
   const std::string model_hash = status["run"].value("model_hash", "");
   EXPECT_EQ(model_hash.size(), 64u) << status;
@@ -340,14 +314,14 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
   const uint64_t before_new = Sock("status").Json().value("durable_seq", uint64_t{0});
   auto follow_lines = [&] {
     std::vector<json> v;
-    std::istringstream in(ReadAll(follow));
+    std::istringstream in(Slurp(follow));
     for (std::string line; std::getline(in, line);) v.push_back(json::parse(line, nullptr, false));
     return v;
   };
   for (int i = 0; i < 200 && follow_lines().size() < before_new; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
   }
-  ASSERT_GE(follow_lines().size(), before_new) << ReadAll(follow);
+  ASSERT_GE(follow_lines().size(), before_new) << Slurp(follow);
   r = Sock("run new --reason ctl-test");
   EXPECT_EQ(r.rc, 0) << r;
   EXPECT_EQ(r.Json().value("outcome", ""), "accepted") << r;
@@ -359,16 +333,16 @@ TEST_F(DaemonCtlTest, EverySocketMethodRoundTripsThroughHrcctl) {
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
   }
   std::vector<json> lines = follow_lines();
-  ASSERT_GE(lines.size(), run2) << ReadAll(follow);
+  ASSERT_GE(lines.size(), run2) << Slurp(follow);
   for (size_t i = 0; i < run2; ++i) {
-    ASSERT_TRUE(lines[i].is_object()) << "line " << i << ": " << ReadAll(follow);
+    ASSERT_TRUE(lines[i].is_object()) << "line " << i << ": " << Slurp(follow);
     EXPECT_EQ(lines[i].value("seq", uint64_t{0}), i + 1) << lines[i];
   }
   EXPECT_EQ(lines[run2 - 1].value("type", ""), "run_start") << lines[run2 - 1];
 
   // SIGTERM: graceful shutdown, exit 0; the log it leaves replays and verifies.
   ASSERT_EQ(kill(pid_, SIGTERM), 0);
-  EXPECT_EQ(WaitExit(20000), 0) << ReadAll(dir_ / "hrcd.log");
+  EXPECT_EQ(WaitExit(20000), 0) << Slurp(dir_ / "hrcd.log");
   r = Ctl("replay " + data_.string() + " --verify");
   EXPECT_EQ(r.rc, 0) << r;
   EXPECT_NE(r.out.find("replay ok"), std::string::npos) << r;

@@ -24,25 +24,15 @@
 #include "daemon/core/events.h"
 #include "daemon/core/replay.h"
 #include "store/store.h"
-
-extern char** environ;
+#include "tests/e2e_log.h"
+#include "tests/e2e_util.h"
 
 namespace hrc::core {
 namespace {
 namespace fs = std::filesystem;
+using e2e::Env;
+using e2e::Slurp;
 using nlohmann::json;
-
-std::string Env(const char* n) {
-  const char* v = std::getenv(n);
-  return v ? v : "";
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 struct Transcript {
   std::vector<std::string> lines;  // canonical input/step records, "seq type payload"
@@ -55,21 +45,9 @@ struct Transcript {
 
 Transcript Read(const fs::path& dir) {
   Transcript t;
-  store::Options o;
-  o.dir = dir.string();
-  o.read_only = true;
-  auto st = store::Store::Open(o);
-  if (!st.ok()) return t;
-  auto rd = (*st)->ReadFrom(1);
-  if (!rd.ok()) return t;
-  store::Record r;
-  while (true) {
-    auto more = (*rd)->Next(&r);
-    if (!more.ok() || !*more) break;
-    auto p = json::parse(r.payload, nullptr, false);
+  e2e::ForEachRecord(dir, [&t](const store::Record& r, const json& p) {
     if (ClassOf(r.type) == RecordClass::kInput || r.type == rt::kStep) {
-      t.lines.push_back(std::to_string(r.seq) + " " + std::string(TypeName(r.type)) + " " +
-                        CanonicalForDump(r.type, p).dump());
+      t.lines.push_back(e2e::TranscriptLine(r, p));
     }
     if (r.type == rt::kStep) {
       t.final_hash = p.value("state_hash", "");
@@ -82,7 +60,7 @@ Transcript Read(const fs::path& dir) {
     if (r.type == rt::kObservation && p.value("name", "") == "script.failed") {
       t.script_failed = true;
     }
-  }
+  });
   return t;
 }
 
@@ -122,35 +100,16 @@ class DaemonTest : public ::testing::Test {
     std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
                                      (dir_ / "hrcd.yaml").string()};
     for (const auto& e : extra) args.push_back(e);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    std::string log = (dir_ / "hrcd.log").string();
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    pid_t pid = 0;
-    int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    EXPECT_EQ(rc, 0) << "spawn " << argv[0];
-    pid_ = pid;
-    return pid;
+    pid_ = e2e::SpawnLogged(args, dir_ / "hrcd.log");
+    EXPECT_GT(pid_, 0) << "spawn " << args[0];
+    return pid_;
   }
 
   // Waits for exit; returns the exit status or -1 on timeout.
   int Wait(int timeout_ms) {
-    auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    while (std::chrono::steady_clock::now() < end) {
-      int st = 0;
-      pid_t r = waitpid(pid_, &st, WNOHANG);
-      if (r == pid_) {
-        pid_ = 0;
-        return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return -1;
+    const int rc = e2e::WaitExit(pid_, timeout_ms);
+    if (rc >= 0) pid_ = 0;
+    return rc;
   }
 
   bool WaitFinished(int timeout_ms, int runs = 1) {

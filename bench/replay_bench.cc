@@ -102,7 +102,7 @@ Fixture& Get() {
       rs.daemon_version = "bench";
       rs.config = nlohmann::json::object();
       rs.model_text = text;
-      rs.model_hash = core::Sha256Hex(text);
+      rs.model_hash = model::SourceHash(*x.model);  // as the core records it
       model::State state = model::InitialState(*x.model);
       for (const auto& d : session) {
         if (x.records >= 1000000) break;

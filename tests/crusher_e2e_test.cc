@@ -208,11 +208,7 @@ class CrusherRun {
   }
 
   int Ctl(const std::string& args, std::string* out) {
-    std::string cmd = (fs::path(bin_) / "daemon/ctl/hrcctl").string() + " " + args + " > " +
-                      (dir_ / "ctl.out").string() + " 2>&1";
-    int rc = std::system(cmd.c_str());
-    if (out) *out = Slurp(dir_ / "ctl.out");
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    return e2e::RunHrcctl(bin_, args, dir_ / "ctl.out", out);
   }
 
   std::string LogTail() const {
@@ -237,11 +233,7 @@ class CrusherBase : public ::testing::Test {
     src_ = Env("HRC_SOURCE_DIR");
     bin_ = Env("HRC_BINARY_DIR");
     if (src_.empty() || bin_.empty()) GTEST_SKIP() << "run through ctest";
-    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    for (char& c : name) {
-      if (c == '/') c = '_';
-    }
-    base_ = fs::temp_directory_path() / ("hrcd_crusher_" + std::to_string(getpid()) + "_" + name);
+    base_ = e2e::TestDir("hrcd_crusher");
     auto cell = alloc::LoadCell(src_ + "/config", "crusher");
     ASSERT_TRUE(cell.ok()) << cell.status().ToString();
     cell_ = *cell;

@@ -64,12 +64,7 @@ class DaemonCtlTest : public ::testing::Test {
     src_ = Env("HRC_SOURCE_DIR");
     bin_ = Env("HRC_BINARY_DIR");
     if (src_.empty() || bin_.empty()) GTEST_SKIP() << "run through ctest";
-    // Per process and test, so a failed test's directory survives the next test's SetUp.
-    dir_ = fs::temp_directory_path() /
-           ("hrcd_ctl_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = hrc::e2e::TestDir("hrcd_ctl");
     sock_ = (dir_ / "s.sock").string();
     data_ = dir_ / "data";
     std::ofstream(dir_ / "hrcd.yaml")

@@ -70,11 +70,7 @@ class DaemonTest : public ::testing::Test {
     src_ = Env("HRC_SOURCE_DIR");
     bin_ = Env("HRC_BINARY_DIR");
     if (src_.empty() || bin_.empty()) GTEST_SKIP() << "run through ctest";
-    dir_ = fs::temp_directory_path() /
-           ("hrcd_e2e_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = e2e::TestDir("hrcd_e2e");
     WriteConfig(dir_ / "hrcd.yaml", dir_ / "data");
   }
   void TearDown() override {
@@ -132,11 +128,7 @@ class DaemonTest : public ::testing::Test {
   }
 
   int Ctl(const std::string& args, std::string* out) {
-    std::string cmd = (fs::path(bin_) / "daemon/ctl/hrcctl").string() + " " + args + " > " +
-                      (dir_ / "ctl.out").string() + " 2>&1";
-    int rc = std::system(cmd.c_str());
-    if (out) *out = Slurp(dir_ / "ctl.out");
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    return e2e::RunHrcctl(bin_, args, dir_ / "ctl.out", out);
   }
 
   std::string src_, bin_;

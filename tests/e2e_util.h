@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <gtest/gtest.h>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -83,6 +84,33 @@ inline bool Connectable(const std::filesystem::path& path) {
   const bool ok = ::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
   ::close(fd);
   return ok;
+}
+
+// A fresh directory for the running test: /tmp/<prefix>_<pid>_<test name> ('/' of
+// parameterised names made '_'). Per process and test, so a failed test's directory
+// survives the next test's SetUp.
+inline std::filesystem::path TestDir(const std::string& prefix) {
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  for (char& c : name) {
+    if (c == '/') c = '_';
+  }
+  auto dir = std::filesystem::temp_directory_path() /
+             (prefix + "_" + std::to_string(getpid()) + "_" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// Runs the built hrcctl (under HRC_BINARY_DIR `bin`) with `args` (already shell-safe:
+// temp paths and fixed words), stdout and stderr together into `out_file`; its exit code
+// (-1 if it did not exit), the output in *out when given.
+inline int RunHrcctl(const std::string& bin, const std::string& args,
+                     const std::filesystem::path& out_file, std::string* out) {
+  const std::string cmd = (std::filesystem::path(bin) / "daemon/ctl/hrcctl").string() + " " +
+                          args + " > " + out_file.string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  if (out) *out = Slurp(out_file);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
 }  // namespace hrc::e2e

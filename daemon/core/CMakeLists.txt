@@ -2,7 +2,7 @@
 # and the hrcd binary.
 set(_core_sources events.cc config.cc)
 set(_core_libs hrc_api nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog
-    OpenSSL::Crypto Threads::Threads)
+    Threads::Threads)
 set(_core_full FALSE)
 if(TARGET hrc_store AND TARGET hrc_model AND TARGET hrc_host AND TARGET hrc_rpc)
   set(_core_full TRUE)

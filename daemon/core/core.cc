@@ -9,7 +9,6 @@
 // for message ids; the message itself is in the step record).
 #include "daemon/core/core.h"
 
-#include <openssl/sha.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -42,18 +41,6 @@ const char* ClassName(uint16_t type) {
 }
 
 }  // namespace
-
-std::string Sha256Hex(std::string_view bytes) {
-  unsigned char d[SHA256_DIGEST_LENGTH];
-  SHA256(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), d);
-  static const char* kHex = "0123456789abcdef";
-  std::string out;
-  for (unsigned char c : d) {
-    out.push_back(kHex[c >> 4]);
-    out.push_back(kHex[c & 15]);
-  }
-  return out;
-}
 
 std::string SnapshotKey(const std::string& model_hash) {
   return model_hash + "/HRCMS1/" + HRCD_VERSION;

@@ -100,7 +100,4 @@ nlohmann::json EventJson(const store::Record& r);
 // Snapshot key: model hash, state schema and daemon version.
 std::string SnapshotKey(const std::string& model_hash);
 
-// hex SHA-256 of bytes.
-std::string Sha256Hex(std::string_view bytes);
-
 }  // namespace hrc::core

@@ -1,12 +1,11 @@
 // daemon/model/export.cc — names, the canonical state encoding and its SHA-256, JSON
 // views of models, states and steps, and the Graphviz DOT export (paper 000 Fig. 7
 // colours). The encoding is specified in docs/task-models.md, "Canonical state encoding".
-#include <openssl/evp.h>
-
 #include <cstring>
 #include <string>
 
 #include "daemon/model/compiled.h"
+#include "daemon/model/digest.h"
 
 namespace hrc::model {
 namespace {
@@ -355,17 +354,7 @@ Result<State> DecodeState(const Model& m, std::string_view bytes) {
 }
 
 std::string StateHash(const Model& m, const State& s) {
-  std::string enc = EncodeState(m, s);
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_Digest(enc.data(), enc.size(), md, &len, EVP_sha256(), nullptr);
-  static const char* kHex = "0123456789abcdef";
-  std::string h;
-  for (unsigned int i = 0; i < len; ++i) {
-    h += kHex[md[i] >> 4];
-    h += kHex[md[i] & 15];
-  }
-  return h;
+  return digest::Hex(digest::Sha256Raw(EncodeState(m, s)));
 }
 
 nlohmann::json ModelToJson(const Model& m) {

@@ -5,8 +5,6 @@
 // -> events (inputs, invoke results, raised, done.state.*) -> transitions, ops, guards ->
 // checks (else, overlap over finite domains, control-state reachability, a way to a
 // final state). Every error carries file:line:column; docs/task-models.md lists them.
-#include <openssl/evp.h>
-
 #include <algorithm>
 #include <cctype>
 #include <fstream>
@@ -19,6 +17,7 @@
 #include <vector>
 
 #include "daemon/model/compiled.h"
+#include "daemon/model/digest.h"
 #include "daemon/model/expr.h"
 #include "daemon/model/yaml_tree.h"
 
@@ -29,23 +28,6 @@ std::string FirstInvalidUtf8(std::string_view text);  // defined at the end
 
 constexpr size_t kMaxErrors = 20;
 constexpr uint64_t kMaxOverlapCombos = uint64_t{1} << 20;
-
-std::string Sha256Raw(std::string_view data) {
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_Digest(data.data(), data.size(), md, &len, EVP_sha256(), nullptr);
-  return std::string(reinterpret_cast<char*>(md), len);
-}
-
-std::string Hex(std::string_view raw) {
-  static const char* kHex = "0123456789abcdef";
-  std::string s;
-  for (unsigned char c : raw) {
-    s += kHex[c >> 4];
-    s += kHex[c & 15];
-  }
-  return s;
-}
 
 struct Err {
   int line, col;
@@ -95,8 +77,8 @@ class Loader {
     }
     if (!errs_.empty()) return Finish();
     if (!Expand(&root, nullptr, nullptr, 0)) return Finish();
-    m_->source_hash_raw = Sha256Raw(hashed);
-    m_->source_hash_hex = Hex(m_->source_hash_raw);
+    m_->source_hash_raw = digest::Sha256Raw(hashed);
+    m_->source_hash_hex = digest::Hex(m_->source_hash_raw);
     Compile(root);
     return Finish();
   }

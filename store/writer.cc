@@ -7,6 +7,14 @@ namespace hrc::store {
 namespace {
 constexpr uint64_t kLingerBytes = 256 * 1024;
 constexpr auto kLinger = std::chrono::microseconds(200);
+// Chunks are cut at kChunkBytes (a record larger than that gets a chunk of its own), so a
+// producer far ahead of the writer fills a queue of bounded buffers, not one growing one.
+// A new chunk's buffer starts with room for a whole chunk; the writer hands emptied
+// buffers back (spare_), keeping at most kMaxSpares of up to kMaxSpareCapacity each.
+constexpr size_t kChunkBytes = 1u << 20;
+constexpr size_t kChunkReserve = kChunkBytes;
+constexpr size_t kMaxSpareCapacity = 8u << 20;
+constexpr size_t kMaxSpares = 4;
 }  // namespace
 
 Writer::Writer(FileSystem* fs, std::string wal_dir, const Options& options, WriterStart start)
@@ -59,7 +67,8 @@ Result<uint64_t> Writer::Append(std::span<const Event> batch) {
   if (health_.state != HealthState::kOk) return health_.status;
   for (const Event& e : batch) {
     uint64_t size = RecordSize(e.payload.size());
-    if (chunks_.empty() || tail_offset_ + size > tail_capacity_) {
+    if (chunks_.empty() || tail_offset_ + size > tail_capacity_ ||
+        chunks_.back().bytes.size() + size > kChunkBytes) {
       Chunk c;
       if (tail_offset_ + size > tail_capacity_) {
         c.roll = true;
@@ -70,6 +79,12 @@ Result<uint64_t> Writer::Append(std::span<const Event> batch) {
       }
       c.offset = tail_offset_;
       c.first_seq = last_seq_ + 1;
+      if (!spare_.empty()) {
+        c.bytes = std::move(spare_.back());
+        spare_.pop_back();
+      } else {
+        c.bytes.reserve(kChunkReserve);
+      }
       chunks_.push_back(std::move(c));
     }
     Chunk& c = chunks_.back();
@@ -158,7 +173,6 @@ void Writer::Run() {
       if (!err.ok()) break;
       written = c.last_seq;
     }
-    work.clear();
     bool due = always || (batch && (written - synced_before >= options_.batch_max_events ||
                                     Clock::now() - last_sync >= interval || stopping)) ||
                (stopping && written > synced_before);
@@ -173,6 +187,12 @@ void Writer::Run() {
       }
     }
     l.lock();
+    for (auto& c : work) {
+      if (spare_.size() >= kMaxSpares || c.bytes.capacity() > kMaxSpareCapacity) continue;
+      c.bytes.clear();
+      spare_.push_back(std::move(c.bytes));
+    }
+    work.clear();
     if (!err.ok()) {
       if (read_only) {
         // Disk full before anything of the new segment was written: what was

@@ -1,8 +1,9 @@
 // store/writer.h — the single writer thread with group commit.
 //
-// Append (any thread) frames records into a pending buffer under mu_ and
-// returns at once; the writer thread takes everything pending, writes it with
-// one pwrite per segment touched, then (kAlways) one fdatasync, and moves the
+// Append (any thread) frames records into pending chunks (buffers of up to 1 MiB within
+// one segment, recycled) under mu_ and returns at once; the writer thread takes
+// everything pending, writes it with one pwrite per chunk, then (kAlways) one
+// fdatasync, and moves the
 // durable watermark. Appends that arrive during that fdatasync form the next
 // group. A write or sync error after bytes were written fails the store for
 // good (kDataLoss); ENOSPC while creating a segment (nothing written) makes it
@@ -92,6 +93,10 @@ class Writer {
   bool stop_ = false;                   // GUARDED_BY(mu_)
   bool writer_idle_ = false;            // GUARDED_BY(mu_)
   uint64_t syncs_ = 0, synced_events_ = 0;  // GUARDED_BY(mu_)
+  // Emptied chunk buffers handed back by the writer thread, capacity kept, so framing
+  // writes into memory that is already mapped instead of growing a fresh string (page
+  // faults and reallocation copies were most of an append's cost). GUARDED_BY(mu_)
+  std::vector<std::string> spare_;
 
   std::unique_ptr<File> file_;  // only the writer thread touches it after start
   std::thread thread_;

@@ -65,6 +65,46 @@ TEST(Writer, Test1_RoundTripSizesAcrossRollsAndReopen) {
   }
 }
 
+// Appends are framed into chunks of at most 1 MiB (writer.cc): one batch of 3 MiB and a
+// 1.5 MiB record make several chunks inside one segment and across a roll; all of it
+// reads back byte-identical after a reopen, with nothing cut by recovery.
+TEST(Writer, ChunksOfOneBatchAndOversizedRecordsRoundTrip) {
+  TempDir dir;
+  Options o = SmallOptions(dir.path());
+  o.segment_bytes = 4u << 20;
+  o.max_payload_bytes = 2u << 20;
+  o.durability = Durability::kNone;
+  std::vector<std::string> sent;
+  {
+    auto s = Store::Open(o);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    std::vector<std::string> payloads;
+    for (int i = 0; i < 3000; ++i) payloads.push_back(PayloadFor(sent.size() + i + 1, 1000));
+    std::vector<Event> batch;
+    for (auto& p : payloads) batch.push_back(Event{7, 1, 0, p});
+    auto t = (*s)->Append(batch);
+    ASSERT_TRUE(t.ok()) << t.status().ToString();
+    sent.insert(sent.end(), payloads.begin(), payloads.end());
+    for (size_t len : {size_t{1500} << 10, size_t{10}, size_t{1500} << 10, size_t{0}}) {
+      std::string p = PayloadFor(sent.size() + 1, len);
+      Event e{7, 2, 0, p};
+      ASSERT_TRUE((*s)->Append({&e, 1}).ok());
+      sent.push_back(p);
+    }
+    ASSERT_TRUE((*s)->WaitDurable((*s)->last_seq()).ok());
+  }
+  EXPECT_GE(testing::SegmentFiles(dir.path()).size(), 2u) << "expected a roll";
+  auto s = Store::Open(o);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_TRUE((*s)->recovery().cut.empty()) << (*s)->recovery().cut;
+  auto recs = ReadAll(s->get());
+  ASSERT_EQ(recs.size(), sent.size());
+  for (size_t i = 0; i < recs.size(); ++i) {
+    ASSERT_EQ(recs[i].seq, i + 1);
+    ASSERT_EQ(recs[i].payload, sent[i]) << "seq " << i + 1;
+  }
+}
+
 TEST(Writer, BatchIsAtomicAndConsecutive) {
   TempDir dir;
   auto s = Store::Open(SmallOptions(dir.path()));

@@ -197,6 +197,22 @@ Result<std::string> ReadWholeFile(FileSystem* fs, const std::string& path) {
   return out;
 }
 
+Status ReadBuffer::ReadWholeFile(FileSystem* fs, const std::string& path) {
+  size_ = 0;
+  auto f = fs->Open(path, OpenMode::kRead);
+  if (!f.ok()) return f.status();
+  auto size = (*f)->Size();
+  if (!size.ok()) return size.status();
+  if (*size > capacity_) {
+    data_ = std::make_unique_for_overwrite<char[]>(*size);
+    capacity_ = *size;
+  }
+  auto got = (*f)->PRead(0, data_.get(), *size);
+  if (!got.ok()) return got.status();
+  size_ = *got;
+  return Status::Ok();
+}
+
 Status WriteFileAtomic(FileSystem* fs, const std::string& dir, const std::string& name,
                        const std::string& bytes) {
   std::string tmp = dir + "/" + name + ".tmp";

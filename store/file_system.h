@@ -13,6 +13,7 @@
 #include <mutex>
 #include <random>
 #include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -86,6 +87,21 @@ Status ErrnoStatus(int err, const std::string& what);
 
 // Reads a whole file (kNotFound if missing).
 Result<std::string> ReadWholeFile(FileSystem* fs, const std::string& path);
+
+// A read buffer that grows without zero-filling and keeps its memory between reads, so
+// scanning many same-sized segments maps and clears the pages once.
+class ReadBuffer {
+ public:
+  std::span<const uint8_t> bytes() const {
+    return {reinterpret_cast<const uint8_t*>(data_.get()), size_};
+  }
+  // Reads the whole file into the buffer (kNotFound if missing).
+  Status ReadWholeFile(FileSystem* fs, const std::string& path);
+
+ private:
+  std::unique_ptr<char[]> data_;
+  size_t capacity_ = 0, size_ = 0;
+};
 // Writes path atomically: path.tmp, write, fsync, rename, fsync of the directory.
 Status WriteFileAtomic(FileSystem* fs, const std::string& dir, const std::string& name,
                        const std::string& bytes);

@@ -9,10 +9,6 @@
 namespace hrc::store {
 namespace {
 
-std::span<const uint8_t> Bytes(const std::string& s) {
-  return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
-}
-
 bool EndsWith(const std::string& s, std::string_view suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
@@ -51,13 +47,13 @@ Result<Walk> WalkSegments(FileSystem* fs, const std::string& dir, uint32_t max_p
   uint32_t expect_chain = 0;
   bool have_id = false;
   bool prefix_broken = false;
+  ReadBuffer contents;  // one buffer for every segment
   for (size_t i = 0; i < segs->size(); ++i) {
     const auto& [name_seq, name] = (*segs)[i];
     std::string rel = "wal/" + name;
     bool last = i + 1 == segs->size();
-    auto contents = ReadWholeFile(fs, wal + "/" + name);
-    if (!contents.ok()) return contents.status();
-    auto b = Bytes(*contents);
+    HRC_RETURN_IF_ERROR(contents.ReadWholeFile(fs, wal + "/" + name));
+    auto b = contents.bytes();
     SegmentHeader h;
     if (Status s = DecodeSegmentHeader(b, rel, &h); !s.ok()) {
       w.problems.push_back({rel, 0, s.message(), false});
@@ -107,7 +103,7 @@ Result<Walk> WalkSegments(FileSystem* fs, const std::string& dir, uint32_t max_p
                 std::to_string(std::max(s.data_end, s.end)) + ") were never acknowledged";
         w.torn = true;
         w.torn_name = name;
-        w.torn_contents = *contents;
+        w.torn_contents.assign(reinterpret_cast<const char*>(b.data()), b.size());
         w.torn_from = s.end;
         w.torn_to = std::max(s.data_end, s.end);
       }

@@ -90,6 +90,21 @@ Result<std::unique_ptr<File>> CreateSegment(FileSystem* fs, const std::string& w
   return std::move(*f);
 }
 
+namespace {
+// The offset of the first nonzero byte at or after `from`, or b.size(): eight bytes at a
+// time (a preallocated segment's tail is tens of MiB of zeros).
+uint64_t FirstNonZero(std::span<const uint8_t> b, uint64_t from) {
+  uint64_t i = from;
+  for (; i + 8 <= b.size(); i += 8) {
+    uint64_t w;
+    std::memcpy(&w, b.data() + i, 8);
+    if (w != 0) break;
+  }
+  while (i < b.size() && b[i] == 0) ++i;
+  return i;
+}
+}  // namespace
+
 SegmentScan ScanSegment(std::span<const uint8_t> b, const SegmentHeader& h, uint32_t max_payload,
                         bool last_segment, const RecordFn& on_record) {
   SegmentScan s;
@@ -103,8 +118,7 @@ SegmentScan ScanSegment(std::span<const uint8_t> b, const SegmentHeader& h, uint
     auto rest = b.subspan(off);
     DecodeError e = DecodeHeader(rest, max_payload, &rh);
     if (e == DecodeError::kZero) {
-      uint64_t nz = off;
-      while (nz < b.size() && b[nz] == 0) ++nz;
+      uint64_t nz = FirstNonZero(b, off);
       if (nz == b.size()) break;  // clean end: only preallocated zeros follow
       s.damaged = true;
       s.damage_offset = off;

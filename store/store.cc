@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <memory>
 
 #include "store/file_system.h"
 #include "store/record.h"
@@ -39,8 +40,8 @@ class ReaderImpl final : public Reader {
   // file is shorter.
   Result<bool> Fill(uint64_t off, uint64_t n, bool refresh);
   std::span<const uint8_t> At(uint64_t off) const {
-    return {reinterpret_cast<const uint8_t*>(buf_.data()) + (off - buf_off_),
-            buf_.size() - (off - buf_off_)};
+    return {reinterpret_cast<const uint8_t*>(buf_.get()) + (off - buf_off_),
+            buf_len_ - (off - buf_off_)};
   }
 
   StoreImpl* const store_;
@@ -50,8 +51,12 @@ class ReaderImpl final : public Reader {
   uint64_t seg_first_ = 0;
   uint64_t off_ = 0;
   uint32_t chain_ = 0;
-  std::string buf_;
+  // The read buffer: [buf_off_, buf_off_ + buf_len_) of the segment. Not zero-filled on
+  // growth (a std::string's resize memset every 1 MiB refill, a quarter of replay's time).
+  std::unique_ptr<char[]> buf_;
+  uint64_t buf_cap_ = 0, buf_len_ = 0;
   uint64_t buf_off_ = 0;
+  uint64_t durable_ = 0;  // the store's durable seq as last read; re-read when passed
 };
 
 class StoreImpl final : public Store {
@@ -166,12 +171,16 @@ class StoreImpl final : public Store {
 constexpr uint64_t kReadChunk = 1 << 20;
 
 Result<bool> ReaderImpl::Fill(uint64_t off, uint64_t n, bool refresh) {
-  if (!refresh && off >= buf_off_ && off + n <= buf_off_ + buf_.size()) return true;
+  if (!refresh && off >= buf_off_ && off + n <= buf_off_ + buf_len_) return true;
   uint64_t want = std::max<uint64_t>(n, kReadChunk);
-  buf_.resize(want);
-  auto got = file_->PRead(off, buf_.data(), want);
+  if (want > buf_cap_) {
+    buf_ = std::make_unique_for_overwrite<char[]>(want);
+    buf_cap_ = want;
+  }
+  buf_len_ = 0;
+  auto got = file_->PRead(off, buf_.get(), want);
   if (!got.ok()) return got.status();
-  buf_.resize(*got);
+  buf_len_ = *got;
   buf_off_ = off;
   return *got >= n;
 }
@@ -185,12 +194,12 @@ Status ReaderImpl::OpenSegmentFor(uint64_t seq) {
   auto f = store_->fs()->Open(store_->options().dir + "/" + file_name_, OpenMode::kRead);
   if (!f.ok()) return f.status();
   file_ = std::move(*f);
-  buf_.clear();
+  buf_len_ = 0;
   buf_off_ = 0;
   auto ok = Fill(0, kSegmentHeaderSize, true);
   if (!ok.ok()) return ok.status();
   SegmentHeader h;
-  HRC_RETURN_IF_ERROR(DecodeSegmentHeader(At(0).subspan(0, std::min<size_t>(buf_.size(), 64)),
+  HRC_RETURN_IF_ERROR(DecodeSegmentHeader(At(0).subspan(0, std::min<size_t>(buf_len_, 64)),
                                           file_name_, &h));
   off_ = kSegmentHeaderSize;
   chain_ = h.prev_chain;
@@ -198,8 +207,10 @@ Status ReaderImpl::OpenSegmentFor(uint64_t seq) {
 }
 
 Result<bool> ReaderImpl::Next(Record* out) {
-  uint64_t durable = store_->durable_seq();
-  if (next_ > durable) return false;
+  if (next_ > durable_) {
+    durable_ = store_->durable_seq();
+    if (next_ > durable_) return false;
+  }
   const uint32_t max = store_->options().max_payload_bytes;
   // Each pass returns, skips one record while positioning, or switches segment (once).
   bool switched = false;
@@ -213,13 +224,11 @@ Result<bool> ReaderImpl::Next(Record* out) {
       auto have = Fill(off_, kRecordHeaderSize, attempt > 0);
       if (!have.ok()) return have.status();
       if (!*have) break;
-      e = DecodeHeader(At(off_).subspan(0, kRecordHeaderSize), max, &h);
-      if (e == DecodeError::kTruncated) {  // header fine; the 48-byte view holds no body
+      // Usually the buffer holds the whole record and one decode does; kTruncated means
+      // the header is fine and the body runs past the buffer: read it and decode again.
+      e = DecodeHeader(At(off_), max, &h);
+      if (e == DecodeError::kTruncated) {
         auto body = Fill(off_, RecordSize(Get32(At(off_).data())), false);
-        if (!body.ok()) return body.status();
-        e = DecodeHeader(At(off_), max, &h);
-      } else if (e == DecodeError::kOk && RecordSize(h.payload_len) > kRecordHeaderSize) {
-        auto body = Fill(off_, RecordSize(h.payload_len), false);
         if (!body.ok()) return body.status();
         e = DecodeHeader(At(off_), max, &h);
       }

@@ -4,6 +4,7 @@
 //   BM_AppendAlways/P  P producers (1, 8, 64), 256-byte events, policy always,
 //                      vs a bare pwrite+fdatasync loop doing the same number of
 //                      syncs with the batch size the store achieved; batch vs ideal (P).
+//                      Five alternating store/bare rounds; the median round's figures.
 //   BM_AppendNone      policy none, one producer, one event per Append; goal >= 1e6/s.
 //   BM_Replay          read 1,000,000 events (written with policy none) from the
 //                      page cache vs a bare sequential read computing the same CRCs.
@@ -69,50 +70,87 @@ double BareWriteSync(const std::string& dir, uint64_t syncs, double batch) {
   return static_cast<double>(syncs) * batch / Seconds(t0, t1);
 }
 
+struct AlwaysRound {
+  double rate = 0, bare = 0, batch = 0, syncs = 0;
+  bool failed = false;
+};
+
+// One round: `producers` threads each append `each` events and wait for each to be
+// durable; then the bare loop with the same number of syncs and the same batch size.
+AlwaysRound RunAlwaysRound(int producers, int each, std::string* error) {
+  AlwaysRound r;
+  std::string dir = BenchDir("always");
+  hs::Options o;
+  o.dir = dir;
+  auto s = hs::Store::Open(o);
+  if (!s.ok()) {
+    *error = s.status().ToString();
+    r.failed = true;
+    return r;
+  }
+  std::string payload(kPayload, 'p');
+  hs::Stats before = (*s)->stats();
+  auto t0 = Clock::now();
+  std::vector<std::thread> ts;
+  std::atomic<int> errors{0};
+  for (int p = 0; p < producers; ++p) {
+    ts.emplace_back([&] {
+      for (int i = 0; i < each; ++i) {
+        hs::Event e{1, 1, 0, payload};
+        auto t = (*s)->Append({&e, 1});
+        if (!t.ok() || !(*s)->WaitDurable(*t).ok()) ++errors;
+      }
+    });
+  }
+  for (auto& t : ts) t.join();
+  auto t1 = Clock::now();
+  hs::Stats after = (*s)->stats();
+  double events = static_cast<double>(producers) * each;
+  r.rate = events / Seconds(t0, t1);
+  uint64_t syncs = after.syncs - before.syncs;
+  r.syncs = static_cast<double>(syncs);
+  r.batch = static_cast<double>(after.synced_events - before.synced_events) /
+            static_cast<double>(syncs ? syncs : 1);
+  s->reset();
+  r.bare = BareWriteSync(dir, syncs, r.batch);
+  std::filesystem::remove_all(dir);
+  if (errors) {
+    *error = "append or wait failed";
+    r.failed = true;
+  }
+  return r;
+}
+
+// fdatasync latency on these shared disks swings several-fold within seconds, so one
+// store run against one later bare run says little: kAlwaysRounds alternating pairs, and
+// the counters are those of the round with the median ratio (min and max beside it).
+constexpr int kAlwaysRounds = 5;
+
 void BM_AppendAlways(benchmark::State& state) {
   const int producers = static_cast<int>(state.range(0));
   const int each = producers == 1 ? 300 : producers == 8 ? 150 : 40;
   for (auto _ : state) {
-    std::string dir = BenchDir("always");
-    hs::Options o;
-    o.dir = dir;
-    auto s = hs::Store::Open(o);
-    if (!s.ok()) {
-      state.SkipWithError(s.status().ToString().c_str());
-      return;
+    std::vector<AlwaysRound> rounds;
+    for (int i = 0; i < kAlwaysRounds; ++i) {
+      std::string error;
+      rounds.push_back(RunAlwaysRound(producers, each, &error));
+      if (rounds.back().failed) {
+        state.SkipWithError(error.c_str());
+        return;
+      }
     }
-    std::string payload(kPayload, 'p');
-    hs::Stats before = (*s)->stats();
-    auto t0 = Clock::now();
-    std::vector<std::thread> ts;
-    std::atomic<int> errors{0};
-    for (int p = 0; p < producers; ++p) {
-      ts.emplace_back([&] {
-        for (int i = 0; i < each; ++i) {
-          hs::Event e{1, 1, 0, payload};
-          auto t = (*s)->Append({&e, 1});
-          if (!t.ok() || !(*s)->WaitDurable(*t).ok()) ++errors;
-        }
-      });
-    }
-    for (auto& t : ts) t.join();
-    auto t1 = Clock::now();
-    hs::Stats after = (*s)->stats();
-    double events = static_cast<double>(producers) * each;
-    double rate = events / Seconds(t0, t1);
-    uint64_t syncs = after.syncs - before.syncs;
-    double batch = static_cast<double>(after.synced_events - before.synced_events) /
-                   static_cast<double>(syncs ? syncs : 1);
-    s->reset();
-    double bare = BareWriteSync(dir, syncs, batch);
-    std::filesystem::remove_all(dir);
-    state.counters["ev_per_s"] = rate;
-    state.counters["bare_ev_per_s"] = bare;
-    state.counters["ratio"] = rate / bare;
-    state.counters["batch"] = batch;
+    std::sort(rounds.begin(), rounds.end(), [](const AlwaysRound& a, const AlwaysRound& b) {
+      return a.rate / a.bare < b.rate / b.bare;
+    });
+    const AlwaysRound& m = rounds[rounds.size() / 2];
+    state.counters["ev_per_s"] = m.rate;
+    state.counters["bare_ev_per_s"] = m.bare;
+    state.counters["ratio"] = m.rate / m.bare;
+    state.counters["ratio_min"] = rounds.front().rate / rounds.front().bare;
+    state.counters["ratio_max"] = rounds.back().rate / rounds.back().bare;
+    state.counters["batch"] = m.batch;
     state.counters["ideal_batch"] = producers;
-    state.counters["syncs"] = static_cast<double>(syncs);
-    if (errors) state.SkipWithError("append or wait failed");
+    state.counters["syncs"] = m.syncs;
   }
 }
 BENCHMARK(BM_AppendAlways)->Arg(1)->Arg(8)->Arg(64)->Iterations(1)->UseRealTime()->Unit(

@@ -18,6 +18,7 @@ target_compile_definitions(hrc_core PUBLIC HRCD_VERSION="${PROJECT_VERSION}")
 
 hrc_test(core_events_test SOURCES events_test.cc LIBS hrc_core TIMEOUT 60)
 hrc_test(core_config_test SOURCES config_test.cc LIBS hrc_core TIMEOUT 60)
+hrc_fuzz(config_fuzz SOURCES config_fuzz.cc LIBS hrc_core)
 
 if(_core_full)
   add_executable(hrcd hrcd.cc)

@@ -20,6 +20,21 @@ using testing::ReadAll;
 using testing::SmallOptions;
 using testing::TempDir;
 
+// Reopens the store of `o`: nothing cut by recovery, and exactly `sent` read back with
+// seqs 1, 2, 3, ...
+void ExpectReopenReadsBack(const Options& o, const std::vector<std::string>& sent) {
+  auto s = Store::Open(o);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ((*s)->last_seq(), sent.size());
+  EXPECT_TRUE((*s)->recovery().cut.empty()) << (*s)->recovery().cut;
+  auto recs = ReadAll(s->get());
+  ASSERT_EQ(recs.size(), sent.size());
+  for (size_t i = 0; i < recs.size(); ++i) {
+    ASSERT_EQ(recs[i].seq, i + 1);
+    ASSERT_EQ(recs[i].payload, sent[i]) << "seq " << i + 1;
+  }
+}
+
 // Issue 2, test 1: payloads of 0, 1, max and max+1 bytes, across segment rolls;
 // reopen and read back byte-identical.
 TEST(Writer, Test1_RoundTripSizesAcrossRollsAndReopen) {
@@ -52,16 +67,7 @@ TEST(Writer, Test1_RoundTripSizesAcrossRollsAndReopen) {
       EXPECT_EQ((*s)->last_seq(), sent.size());
     }
     EXPECT_GE(testing::SegmentFiles(dir.path()).size(), 3u) << "expected segment rolls";
-    auto s = Store::Open(o);
-    ASSERT_TRUE(s.ok()) << s.status().ToString();
-    EXPECT_EQ((*s)->last_seq(), sent.size());
-    EXPECT_TRUE((*s)->recovery().cut.empty()) << (*s)->recovery().cut;
-    auto recs = ReadAll(s->get());
-    ASSERT_EQ(recs.size(), sent.size());
-    for (size_t i = 0; i < recs.size(); ++i) {
-      EXPECT_EQ(recs[i].seq, i + 1);
-      ASSERT_EQ(recs[i].payload, sent[i]) << "seq " << i + 1;
-    }
+    ExpectReopenReadsBack(o, sent);
   }
 }
 
@@ -94,15 +100,7 @@ TEST(Writer, ChunksOfOneBatchAndOversizedRecordsRoundTrip) {
     ASSERT_TRUE((*s)->WaitDurable((*s)->last_seq()).ok());
   }
   EXPECT_GE(testing::SegmentFiles(dir.path()).size(), 2u) << "expected a roll";
-  auto s = Store::Open(o);
-  ASSERT_TRUE(s.ok()) << s.status().ToString();
-  EXPECT_TRUE((*s)->recovery().cut.empty()) << (*s)->recovery().cut;
-  auto recs = ReadAll(s->get());
-  ASSERT_EQ(recs.size(), sent.size());
-  for (size_t i = 0; i < recs.size(); ++i) {
-    ASSERT_EQ(recs[i].seq, i + 1);
-    ASSERT_EQ(recs[i].payload, sent[i]) << "seq " << i + 1;
-  }
+  ExpectReopenReadsBack(o, sent);
 }
 
 TEST(Writer, BatchIsAtomicAndConsecutive) {

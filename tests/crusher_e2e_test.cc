@@ -5,6 +5,11 @@
 //    the worker (by_Tk == human); the allocation results carry the configured policy;
 //    the world reported no error; the log replays in process and `hrcctl replay DIR
 //    --verify` exits 0;
+//  - the worker's joint angles feed the workload (issue 5): the log holds human.posture
+//    observations and allocation.energy results, their per-task sums are the final state's
+//    esum_/esamples_, the last allocation request's workload_state is the integral of the
+//    measured means (computed here from the log) and differs from the profile energies',
+//    and `hrcctl replay --verify` re-runs every allocate and energy result;
 //  - the same seed twice gives the same final state hash;
 //  - kill -9 at seeded moments with restarts ends in the uninterrupted final state.
 // The cell file used is the shipped one with absolute paths and the policy substituted;
@@ -24,6 +29,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
@@ -31,6 +37,7 @@
 
 #include "daemon/core/events.h"
 #include "daemon/core/replay.h"
+#include "plugins/allocation/adapter.h"
 #include "plugins/allocation/cell.h"
 #include "store/store.h"
 #include "tests/e2e_log.h"
@@ -65,11 +72,21 @@ struct Transcript {
   int task_done = 0;               // human_signal task_done inputs
   std::set<std::string> policies;  // result.policy of allocation results
   int allocation_failures = 0;     // allocation.allocate answered with failure
+  int allocate_ok = 0;             // ok allocation.allocate results
+  int postures = 0;                // human.posture observations
+  int energy_ok = 0, energy_failures = 0;  // allocation.energy results
+  // Per task, from the log: the sum of energy_uj over its ok allocation.energy results
+  // and how many (the request's task is the human.posture input of the step that made it).
+  std::map<std::string, std::pair<int64_t, int64_t>> energy;
+  json last_alloc_args;    // the args of the last allocation.allocate request
+  json last_alloc_result;  // and its ok result
 };
 
 Transcript Read(const fs::path& dir) {
   Transcript t;
-  std::set<std::string> alloc_ids;  // request ids of allocation.allocate
+  std::map<std::string, json> alloc_args;          // allocation.allocate request id -> args
+  std::map<std::string, std::string> energy_task;  // allocation.energy request id -> task
+  std::string posture_task;  // the task of the human.posture input just read, if it was one
   e2e::ForEachRecord(dir, [&](const store::Record& r, const json& p) {
     if (!p.is_object()) return;
     if (ClassOf(r.type) == RecordClass::kInput || r.type == rt::kStep) {
@@ -80,15 +97,42 @@ Transcript Read(const fs::path& dir) {
       t.final_vtime = p.value("vtime", int64_t{0});
       t.finished = p.value("finished", false);
       for (const auto& q : p.value("requests", json::array())) {
-        if (q.value("action", "") == "allocation.allocate") alloc_ids.insert(q.value("id", ""));
+        if (q.value("action", "") == "allocation.allocate") {
+          alloc_args[q.value("id", "")] = q.value("args", json());
+        }
+        if (q.value("action", "") == "allocation.energy")
+          energy_task[q.value("id", "")] = posture_task;
+      }
+    }
+    if (ClassOf(r.type) == RecordClass::kInput) {
+      posture_task.clear();
+      if (r.type == rt::kObservation && p.value("name", "") == "human.posture") {
+        ++t.postures;
+        posture_task = p.value("args", json::object()).value("task", "");
       }
     }
     if (r.type == rt::kHumanSignal && p.value("name", "") == "task_done") ++t.task_done;
-    if (r.type == rt::kActionResult && alloc_ids.count(p.value("request", ""))) {
-      if (p.value("outcome", "") != "ok") ++t.allocation_failures;
+    if (r.type == rt::kActionResult && alloc_args.count(p.value("request", ""))) {
+      if (p.value("outcome", "") != "ok") {
+        ++t.allocation_failures;
+      } else {
+        ++t.allocate_ok;
+        t.last_alloc_args = alloc_args[p.value("request", "")];
+        t.last_alloc_result = p.value("result", json::object());
+      }
       const json res = p.value("result", json::object());
       if (res.contains("policy") && res["policy"].is_string()) {
         t.policies.insert(res["policy"].get<std::string>());
+      }
+    }
+    if (r.type == rt::kActionResult && energy_task.count(p.value("request", ""))) {
+      if (p.value("outcome", "") != "ok") {
+        ++t.energy_failures;
+      } else {
+        ++t.energy_ok;
+        auto& e = t.energy[energy_task[p.value("request", "")]];
+        e.first += p.value("result", json::object()).value("energy_uj", int64_t{0});
+        e.second += 1;
       }
     }
   });
@@ -277,6 +321,85 @@ TEST_P(CrusherE2E, RunsToTheFinalStateWithEveryTaskDoneAndVerifies) {
     EXPECT_LE(d.value("started_" + k, int64_t{-1}), d.value("ended_" + k, int64_t{-2})) << k;
   }
   EXPECT_EQ(by_human, t.task_done);  // one task_done per task the worker did
+
+  // issue 5: joint-angle samples feed the workload.
+  EXPECT_GT(t.postures, 2 * by_human) << "human.posture observations";
+  EXPECT_EQ(t.energy_failures, 0);
+  // Every sample is scored: the plugin answers at the sample's own instant, before its
+  // task's task_done (a request still pending at task_done would be cancelled).
+  EXPECT_EQ(t.energy_ok, t.postures);
+  int64_t samples = 0;
+  for (const auto& task : cell_.tasks) {
+    const auto it = t.energy.find(task.id);
+    const int64_t sum = it == t.energy.end() ? 0 : it->second.first;
+    const int64_t n = it == t.energy.end() ? 0 : it->second.second;
+    EXPECT_EQ(d.value("esum_" + task.id, int64_t{-1}), sum) << task.id;
+    EXPECT_EQ(d.value("esamples_" + task.id, int64_t{-1}), n) << task.id;
+    if (d.value("by_" + task.id, "") == "human") {
+      EXPECT_GT(n, 0) << task.id;
+    } else {
+      EXPECT_EQ(n, 0) << task.id;
+    }
+    samples += n;
+  }
+  EXPECT_EQ(samples, t.energy_ok);
+  // The last allocation request: its workload_state is the worker's energy integrated at
+  // the measured means (from the log's sums), not at the profile energies.
+  ASSERT_TRUE(t.last_alloc_args.is_object());
+  const json args = t.last_alloc_args;
+  ASSERT_TRUE(args.contains("energy") && args.contains("samples")) << args.dump();
+  auto setup = alloc::SetupFromConfig(
+      {{"config_dir", src_ + "/config"}, {"cell", "crusher"}, {"e_limit", 0.4}});
+  ASSERT_TRUE(setup.ok()) << setup.status().ToString();
+  std::vector<alloc::TaskInterval> measured;
+  std::vector<alloc::TaskInterval> profile;
+  int64_t origin_ms = args.value("now", int64_t{0}), now_ms = origin_ms;
+  std::vector<std::pair<int64_t, size_t>> order;
+  for (size_t i = 0; i < setup->instance.tasks.size(); ++i) {
+    const std::string& id = setup->instance.tasks[i].id;
+    if (args["status"].value("status_" + id, "") == "pending") continue;
+    origin_ms = std::min(origin_ms, args["started"].value("started_" + id, int64_t{0}));
+    if (args["by"].value("by_" + id, "") == "human")
+      order.push_back({args["started"].value("started_" + id, int64_t{0}), i});
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& [start, i] : order) {
+    const std::string& id = setup->instance.tasks[i].id;
+    const bool done = args["status"].value("status_" + id, "") == "done";
+    alloc::TaskInterval iv;
+    iv.task = id;
+    iv.agent = setup->human_id;
+    iv.done = done;
+    iv.start_s = static_cast<double>(start) / 1000.0;
+    iv.end_s = static_cast<double>(done ? args["ended"].value("ended_" + id, int64_t{0}) : now_ms) /
+               1000.0;
+    iv.energy = setup->instance.tasks[i].energy;
+    profile.push_back(iv);
+    // The log's samples of this task up to this request: the args carry the model's sums.
+    const int64_t sum = args["energy"].value("esum_" + id, int64_t{0});
+    const int64_t n = args["samples"].value("esamples_" + id, int64_t{0});
+    if (done) {  // a finished task's samples are all in the log's sums
+      EXPECT_EQ(sum, t.energy[id].first) << id;
+      EXPECT_EQ(n, t.energy[id].second) << id;
+    }
+    if (n > 0) iv.energy = static_cast<double>(sum) / static_cast<double>(n) / 1e6;
+    measured.push_back(iv);
+  }
+  ASSERT_FALSE(measured.empty());
+  const alloc::WorkloadParams& wp = setup->instance.workload;
+  const double o = static_cast<double>(origin_ms) / 1000.0, now = now_ms / 1000.0;
+  const alloc::WorkloadState want =
+      alloc::IntegrateWorkload(measured, setup->human_id, o, now, wp, nullptr);
+  const alloc::WorkloadState prof =
+      alloc::IntegrateWorkload(profile, setup->human_id, o, now, wp, nullptr);
+  const json ws = t.last_alloc_result["request"]["workload_state"];
+  EXPECT_DOUBLE_EQ(ws.value("eq5_integral", 0.0), want.eq5_integral) << ws.dump();
+  EXPECT_DOUBLE_EQ(ws.value("excess", 0.0), want.excess) << ws.dump();
+  EXPECT_NE(ws.value("eq5_integral", 0.0), prof.eq5_integral) << ws.dump();
+  std::cout << "[ crusher ] policy " << policy << ": " << t.postures << " human.posture, "
+            << t.energy_ok << " allocation.energy results; last request (t = " << now
+            << " s) Eq. 5 integral " << want.eq5_integral << " measured vs " << prof.eq5_integral
+            << " from the profiles\n";
   std::cout << "[ crusher ] policy " << policy << ": makespan " << t.final_vtime / 1e9
             << " s (virtual), worker " << by_human << " tasks, robot " << by_robot
             << " tasks, final state " << t.final_hash.substr(0, 12) << "\n";
@@ -290,6 +413,10 @@ TEST_P(CrusherE2E, RunsToTheFinalStateWithEveryTaskDoneAndVerifies) {
   std::string out;
   EXPECT_EQ(run.Ctl("replay " + run.data().string() + " --verify", &out), 0) << out;
   EXPECT_NE(out.find("replay ok"), std::string::npos) << out;
+  // Every ok allocate and energy result is re-run (adapter.h RerunAllocate, RerunEnergy).
+  ASSERT_EQ(run.Ctl("replay " + run.data().string() + " --verify --json", &out), 0) << out;
+  const json rj = json::parse(out, nullptr, false);
+  EXPECT_EQ(rj.value("reruns_checked", int64_t{-1}), t.allocate_ok + t.energy_ok) << out;
 }
 
 INSTANTIATE_TEST_SUITE_P(Policies, CrusherE2E,

@@ -18,8 +18,11 @@ domains:
   agent_or_none: [none, human, robot]
   decision: [start, wait, none]
 
-# Per task: its status (group status), who took it (by), and the virtual time in ms it
-# was assigned (started) and done (ended), all sent with every allocation request.
+# Per task: its status (group status), who took it (by), the virtual time in ms it was
+# assigned (started) and done (ended), and the worker's measured workload on it: the sum of
+# the Eq. 4 energies (in micro-units, energy x 1e6) of the human.posture samples taken
+# while the worker was on it (esum) and how many (esamples); all sent with every
+# allocation request.
 descriptors:
   - for_each: task
     in: tasks
@@ -32,10 +35,28 @@ descriptors:
          doc: "virtual time (ms) ${task.id} was assigned; 0 until then"}
       - {id: "ended_${task.id}", type: int, min: 0, max: 2000000000, group: ended,
          doc: "virtual time (ms) ${task.id} was done; 0 until then"}
+      - {id: "esum_${task.id}", type: int, min: 0, max: 2000000000, group: esum,
+         doc: "sum of allocation.energy energy_uj over the worker's samples on ${task.id}"}
+      - {id: "esamples_${task.id}", type: int, min: 0, max: 1000000, group: esamples,
+         doc: "how many joint-angle samples of the worker on ${task.id} are in esum"}
 
 inputs:
   start_signal: {kind: operator, doc: "launches the assembly (Fig. 1 start_signal)"}
   task_done: {kind: human_signal, doc: "the worker's button: the human's task is achieved"}
+  human.posture:
+    kind: observation
+    doc: "the worker's upper-body joint angles (degrees) while on task (the simulated
+      worker, or a motion-capture suit): Eq. 4's inputs"
+    fields:
+      task: {type: enum, of: task}
+      trunk: {type: int, min: -360, max: 360}
+      neck: {type: int, min: -360, max: 360}
+      shoulder_left: {type: int, min: -360, max: 360}
+      shoulder_right: {type: int, min: -360, max: 360}
+      elbow_left: {type: int, min: -360, max: 360}
+      elbow_right: {type: int, min: -360, max: 360}
+      wrist_left: {type: int, min: -360, max: 360}
+      wrist_right: {type: int, min: -360, max: 360}
 
 actions:
   allocation.allocate:
@@ -47,6 +68,12 @@ actions:
     result:
       decision: {type: enum, of: decision}
       task: {type: enum, of: task, optional: true}
+  allocation.energy:
+    class: allocation
+    deadline: 10s
+    doc: "Eq. 4 of one joint-angle sample under the cell's calibration (energy_uj = E x 1e6)"
+    result:
+      energy_uj: {type: int, min: 0, max: 2000000000}
   motion.move_to_object: {class: manipulation, deadline: 60s}
   motion.grasp: {class: manipulation, deadline: 30s}
   motion.move_to_target: {class: manipulation, deadline: 60s}
@@ -80,7 +107,8 @@ states:
             entry:
               - invoke: allocation.allocate
                 args: {agent: human, now: $now, status: "$group:status", by: "$group:by",
-                       started: "$group:started", ended: "$group:ended"}
+                       started: "$group:started", ended: "$group:ended",
+                       energy: "$group:esum", samples: "$group:esamples"}
                 on_failure: {target: waiting}
                 on_timeout: {target: waiting}
             transitions:
@@ -124,6 +152,26 @@ states:
                     do:
                       - set: {"status_${task.id}": done, "ended_${task.id}": now}
                       - raise: task_finished
+                  # The worker's joint angles on this task: score each sample (Eq. 4) and
+                  # add it to the task's measured workload. Targetless, so the state is not
+                  # exited: a sample's request still pending when the next sample comes is
+                  # not cancelled (a self-transition would cancel it). task_done exits the
+                  # state and cancels a request still pending then: that sample is dropped.
+                  - on: human.posture
+                    guard: "result.task == ${task.id}"
+                    do:
+                      - invoke: allocation.energy
+                        args: {trunk: $result.trunk, neck: $result.neck,
+                               shoulder_left: $result.shoulder_left,
+                               shoulder_right: $result.shoulder_right,
+                               elbow_left: $result.elbow_left, elbow_right: $result.elbow_right,
+                               wrist_left: $result.wrist_left, wrist_right: $result.wrist_right}
+                        on_failure: {doc: "a sample that cannot be scored is not counted"}
+                        on_timeout: {doc: "a sample that cannot be scored is not counted"}
+                  - on: allocation.energy
+                    do:
+                      - set: {"esum_${task.id}": "esum_${task.id} + result.energy_uj",
+                              "esamples_${task.id}": "esamples_${task.id} + 1"}
           - id: finished
             final: true
 
@@ -136,7 +184,8 @@ states:
             entry:
               - invoke: allocation.allocate
                 args: {agent: robot, now: $now, status: "$group:status", by: "$group:by",
-                       started: "$group:started", ended: "$group:ended"}
+                       started: "$group:started", ended: "$group:ended",
+                       energy: "$group:esum", samples: "$group:esamples"}
                 on_failure: {target: waiting}
                 on_timeout: {target: waiting}
             transitions:

@@ -48,12 +48,19 @@ namespace {
 
 using nlohmann::json;
 
-// replay --verify re-runs every ok allocation.allocate result (adapter.h, RerunAllocate).
+// replay --verify re-runs every ok allocation.allocate result (adapter.h, RerunAllocate)
+// and every ok allocation.energy result (RerunEnergy: Eq. 4 of the recorded args under
+// the recorded stiffnesses and rest angles).
 [[maybe_unused]] const bool kAllocRerunRegistered = [] {
   core::RegisterPureRerun(
       "allocation.allocate",
       [](const std::string&, const json& args, const json& recorded) -> std::optional<json> {
         return alloc::RerunAllocate(args, recorded);
+      });
+  core::RegisterPureRerun(
+      "allocation.energy",
+      [](const std::string&, const json& args, const json& recorded) -> std::optional<json> {
+        return alloc::RerunEnergy(args, recorded);
       });
   return true;
 }();
@@ -189,7 +196,8 @@ Result<alloc::AllocSetup> RunSetup(const RunLog& log, const AllocArgs& a) {
   return s;
 }
 
-// The final state's task descriptors as the model's short args.
+// The final state's task descriptors as the model's short args, with the measured
+// energies (esum_/esamples_) when the model records them (else the profile energies).
 Result<alloc::ShortArgs> FinalArgs(const RunLog& log, const alloc::AllocSetup& s) {
   const json desc = log.state.value("state", json::object()).value("descriptors", json::object());
   json args = {{"agent", "robot"},          {"now", log.last_vtime / 1'000'000},
@@ -200,6 +208,15 @@ Result<alloc::ShortArgs> FinalArgs(const RunLog& log, const alloc::AllocSetup& s
       std::string k = std::string(g) + "_" + t.id;
       if (desc.contains(k)) args[g][k] = desc[k];
     }
+  if (!s.instance.tasks.empty() && desc.contains("esum_" + s.instance.tasks[0].id)) {
+    args["energy"] = json::object();
+    args["samples"] = json::object();
+    for (const auto& t : s.instance.tasks) {
+      if (desc.contains("esum_" + t.id)) args["energy"]["esum_" + t.id] = desc["esum_" + t.id];
+      if (desc.contains("esamples_" + t.id))
+        args["samples"]["esamples_" + t.id] = desc["esamples_" + t.id];
+    }
+  }
   auto a = alloc::ParseShortArgs(s, args);
   if (!a.ok())
     return a.status().Prefixed(
@@ -212,6 +229,7 @@ Result<alloc::ShortArgs> FinalArgs(const RunLog& log, const alloc::AllocSetup& s
 struct RunChartData {
   alloc::AllocSetup setup;
   std::vector<alloc::GanttBar> bars;
+  std::vector<alloc::TaskInterval> intervals;  // parallel to bars: energy, samples
   std::vector<alloc::WorkloadPoint> curve;
   alloc::WorkloadState ws;
   double makespan_s = 0;
@@ -236,6 +254,7 @@ Result<RunChartData> LoadRunChart(const AllocArgs& a) {
     d.bars.push_back({i.task, i.agent, i.start_s - origin, i.end_s - origin});
     end = std::max(end, i.end_s);
   }
+  d.intervals = iv;
   for (const auto& t : args->tasks) d.finished = d.finished && t.status == "done";
   d.makespan_s = end - origin;
   d.ws = alloc::IntegrateWorkload(iv, s->human_id, origin, end, s->instance.workload, &d.curve);
@@ -336,9 +355,15 @@ int RunSummary(const AllocArgs& a) {
   for (const auto& b : d->bars) busy[b.agent] += b.end_s - b.start_s;
   if (a.json) {
     json bars = json::array();
-    for (const auto& b : d->bars)
-      bars.push_back(
-          {{"task", b.task}, {"agent", b.agent}, {"start_s", b.start_s}, {"end_s", b.end_s}});
+    for (size_t i = 0; i < d->bars.size(); ++i) {
+      const auto& b = d->bars[i];
+      json row = {{"task", b.task}, {"agent", b.agent}, {"start_s", b.start_s}, {"end_s", b.end_s}};
+      if (b.agent == d->setup.human_id) {  // the worker's energy: measured mean or profile
+        row["energy"] = d->intervals[i].energy;
+        row["energy_samples"] = d->intervals[i].samples;
+      }
+      bars.push_back(row);
+    }
     std::cout << json({{"title", d->title},
                        {"finished", d->finished},
                        {"tasks", bars},
@@ -355,11 +380,21 @@ int RunSummary(const AllocArgs& a) {
               << "\n";
     return kExitOk;
   }
-  std::printf("%s\n%-5s %-6s %9s %9s %8s\n", d->title.c_str(), "task", "agent", "start_s", "end_s",
-              "dur_s");
-  for (const auto& b : d->bars)
-    std::printf("%-5s %-6s %9.3f %9.3f %8.3f\n", b.task.c_str(), b.agent.c_str(), b.start_s,
-                b.end_s, b.end_s - b.start_s);
+  std::printf("%s\n%-5s %-6s %9s %9s %8s  %s\n", d->title.c_str(), "task", "agent", "start_s",
+              "end_s", "dur_s", "energy (worker: measured mean of n samples, or profile)");
+  for (size_t i = 0; i < d->bars.size(); ++i) {
+    const auto& b = d->bars[i];
+    std::printf("%-5s %-6s %9.3f %9.3f %8.3f", b.task.c_str(), b.agent.c_str(), b.start_s, b.end_s,
+                b.end_s - b.start_s);
+    if (b.agent == d->setup.human_id) {
+      const auto& iv = d->intervals[i];
+      if (iv.samples > 0)
+        std::printf("  %.4f (n=%lld)", iv.energy, static_cast<long long>(iv.samples));
+      else
+        std::printf("  %.4f (profile)", iv.energy);
+    }
+    std::printf("\n");
+  }
   int per_agent = 0;
   for (const auto& [agent, t] : busy) {
     int n = 0;

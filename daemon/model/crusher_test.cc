@@ -228,7 +228,7 @@ TEST(CrusherModel, LoadsFromTheTasksFile) {
   auto tasks = ReadTasks();
   ASSERT_EQ(tasks.size(), 28u);
   ModelSummary s = Summarize(*m);
-  EXPECT_EQ(s.descriptors, 4 * 28);  // status_, by_, started_, ended_ per task of the file
+  EXPECT_EQ(s.descriptors, 6 * 28);  // status_, by_, started_, ended_, esum_, esamples_ per task
   nlohmann::json j = ModelToJson(*m);
   EXPECT_EQ(j["domains"]["task"].size(), 28u);
   std::set<std::string> ids;
@@ -352,7 +352,8 @@ TEST(CrusherModel, DecisionForAnOutOfDateRequestIsRejected) {
   EXPECT_NE(std::string(StateName(*m, w.taken[0].to)).find("waiting"), std::string::npos);
 }
 
-// The args of an allocation request: agent, now and the four groups, by task.
+// The args of an allocation request: agent, now and the six groups, by task (the esum
+// group is sent as `energy`, esamples as `samples`).
 nlohmann::json ExpectedArgs(const std::vector<TaskInfo>& tasks, const std::string& agent, int now,
                             const std::map<std::string, nlohmann::json>& changed) {
   nlohmann::json j = {{"agent", agent}, {"now", now}};
@@ -361,12 +362,107 @@ nlohmann::json ExpectedArgs(const std::vector<TaskInfo>& tasks, const std::strin
     j["by"]["by_" + t.id] = "none";
     j["started"]["started_" + t.id] = 0;
     j["ended"]["ended_" + t.id] = 0;
+    j["energy"]["esum_" + t.id] = 0;
+    j["samples"]["esamples_" + t.id] = 0;
   }
   for (const auto& [name, value] : changed) {
     std::string group = name.substr(0, name.find('_'));
+    if (group == "esum") group = "energy";
+    if (group == "esamples") group = "samples";
     j[group][name] = value;
   }
   return j;
+}
+
+// issue 5: the worker's joint-angle samples feed the workload. In instructing_T1 a
+// human.posture for T1 invokes allocation.energy with its angles (targetless: the state
+// is not left, so a second sample does not cancel the first's request); each result adds
+// energy_uj to esum_T1 and one to esamples_T1; a sample for another task is not taken;
+// task_done still ends T1; the next allocation request carries both sums.
+TEST(CrusherModel, PostureSamplesOfTheWorkersTaskAddUpItsMeasuredEnergy) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  auto tasks = ReadTasks();
+  CrusherRun run(*m, tasks);
+  Input start;
+  start.kind = InputKind::kStart;
+  run.Feed(start);
+  Input sig;
+  sig.kind = InputKind::kOperator;
+  sig.name = "start_signal";
+  StepResult r = run.Feed(sig);
+  ASSERT_EQ(r.requests.size(), 2u);
+  ActionRequest human = r.requests[0];
+  if (human.args_json.find("\"human\"") == std::string::npos) human = r.requests[1];
+  ASSERT_FALSE(run.Feed(CrusherRun::Result(human, "start", "T1")).ignored);
+
+  auto posture = [](const std::string& task, int trunk) {
+    Input in;
+    in.kind = InputKind::kObservation;
+    in.name = "human.posture";
+    in.fields = {{"task", task},     {"sample", 0},         {"trunk", trunk},
+                 {"neck", 25},       {"shoulder_left", 30}, {"shoulder_right", 31},
+                 {"elbow_left", 95}, {"elbow_right", 96},   {"wrist_left", 12},
+                 {"wrist_right", 11}};
+    return in;
+  };
+  const StepResult& p1 = run.Feed(posture("T1", 20));
+  ASSERT_FALSE(p1.ignored) << p1.reason;
+  ASSERT_EQ(p1.requests.size(), 1u);
+  const ActionRequest e1 = p1.requests[0];
+  EXPECT_EQ(e1.action, "allocation.energy");
+  EXPECT_EQ(nlohmann::json::parse(e1.args_json), nlohmann::json({{"trunk", 20},
+                                                                 {"neck", 25},
+                                                                 {"shoulder_left", 30},
+                                                                 {"shoulder_right", 31},
+                                                                 {"elbow_left", 95},
+                                                                 {"elbow_right", 96},
+                                                                 {"wrist_left", 12},
+                                                                 {"wrist_right", 11}}));
+  // A second sample before the first is scored: its own request, the first not cancelled.
+  const StepResult& p2 = run.Feed(posture("T1", 22));
+  ASSERT_FALSE(p2.ignored) << p2.reason;
+  EXPECT_TRUE(p2.requests_cancelled.empty());
+  ASSERT_EQ(p2.requests.size(), 1u);
+  const ActionRequest e2 = p2.requests[0];
+  // A sample naming another task is not the worker's current one: not taken.
+  EXPECT_TRUE(run.Feed(posture("T2", 20)).ignored);
+
+  auto energy = [](const ActionRequest& q, int uj) {
+    Input in;
+    in.kind = InputKind::kActionResult;
+    in.request_id = q.id;
+    in.fields = {{"energy_uj", uj}, {"energy", uj / 1e6}, {"joints", nlohmann::json::object()}};
+    return in;
+  };
+  ASSERT_FALSE(run.Feed(energy(e2, 300000)).ignored);
+  ASSERT_FALSE(run.Feed(energy(e1, 250000)).ignored);
+  nlohmann::json d = StateToJson(*m, run.s_)["descriptors"];
+  EXPECT_EQ(d["esum_T1"], 550000);
+  EXPECT_EQ(d["esamples_T1"], 2);
+  EXPECT_EQ(d["status_T1"], "human");
+  bool instructing = false;
+  for (const auto& a : ActiveStates(*m, run.s_))
+    instructing = instructing || a == "assembly.human.instructing_T1";
+  EXPECT_TRUE(instructing);
+
+  Input done;
+  done.kind = InputKind::kHumanSignal;
+  done.name = "task_done";
+  const StepResult& f = run.Feed(done);
+  ASSERT_FALSE(f.ignored) << f.reason;
+  d = StateToJson(*m, run.s_)["descriptors"];
+  EXPECT_EQ(d["status_T1"], "done");
+  bool carried = false;
+  for (const auto& q : f.requests) {
+    if (q.action != "allocation.allocate") continue;
+    const auto args = nlohmann::json::parse(q.args_json);
+    EXPECT_EQ(args["energy"]["esum_T1"], 550000);
+    EXPECT_EQ(args["samples"]["esamples_T1"], 2);
+    EXPECT_EQ(args["samples"]["esamples_T2"], 0);
+    carried = true;
+  }
+  EXPECT_TRUE(carried);
 }
 
 TEST(CrusherModel, AllocationArgsCarryWhoDidWhatAndWhen) {

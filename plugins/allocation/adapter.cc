@@ -109,6 +109,7 @@ Result<AllocSetup> SetupFromInstance(Instance inst, const json& c) {
   if (s.human_id.empty() || s.robot_id.empty())
     return BadConfig("agents", "the cell needs one human and one robot agent");
   s.instance = std::move(inst);
+  s.workload_model = Calibrate(DefaultCalibration());
   return s;
 }
 
@@ -151,7 +152,9 @@ Result<AllocSetup> SetupFromConfig(const json& c) {
   WorkloadParams wp;
   auto inst = InstanceFromCell(*loaded, wp);
   if (!inst.ok()) return inst.status().Prefixed(std::string(kWhere) + ": cell " + cell);
-  return SetupFromInstance(std::move(*inst), c);
+  auto s = SetupFromInstance(std::move(*inst), c);
+  if (s.ok()) s->workload_model = loaded->workload;
+  return s;
 }
 
 bool IsFullRequest(const json& args) {
@@ -171,9 +174,25 @@ Result<ShortArgs> ParseShortArgs(const AllocSetup& s, const json& j) {
   a.now_ms = j["now"].get<int64_t>();
   const std::vector<std::pair<const char*, const char*>> groups = {
       {"status", "status_"}, {"by", "by_"}, {"started", "started_"}, {"ended", "ended_"}};
-  for (const auto& [g, prefix] : groups) {
+  // The measured-energy groups (docs/allocation.md, "The short args form"): both or
+  // neither; without them every task's energy is its posture profile's.
+  const bool measured = j.contains("energy") || j.contains("samples");
+  if (measured && !(j.contains("energy") && j.contains("samples")))
+    return BadArgs(std::string(j.contains("energy") ? "samples" : "energy") +
+                   ": missing; energy ($group:esum) and samples ($group:esamples) come "
+                   "together");
+  std::vector<std::pair<const char*, const char*>> all = groups;
+  if (measured) {
+    all.push_back({"energy", "esum_"});
+    all.push_back({"samples", "esamples_"});
+  }
+  for (const auto& [g, prefix] : all) {
     if (!j.contains(g) || !j[g].is_object())
-      return BadArgs(std::string(g) + ": expected the model's group object ($group:" + g + ")");
+      return BadArgs(std::string(g) + ": expected the model's group object ($group:" +
+                     (std::string(g) == "energy"    ? "esum"
+                      : std::string(g) == "samples" ? "esamples"
+                                                    : g) +
+                     ")");
     for (auto it = j[g].begin(); it != j[g].end(); ++it) {
       const std::string& k = it.key();
       bool known = k.rfind(prefix, 0) == 0;
@@ -209,6 +228,23 @@ Result<ShortArgs> ParseShortArgs(const AllocSetup& s, const json& j) {
       return BadArgs("by.by_" + t.id + " = " + st.by + " but status.status_" + t.id + " = " +
                      st.status);
     if (running && st.by == "none") st.by = st.status;
+    if (measured) {
+      for (auto [g, key, field] : {std::tuple{"energy", "esum_", &st.esum_uj},
+                                   std::tuple{"samples", "esamples_", &st.esamples}}) {
+        const std::string k = std::string(key) + t.id;
+        const json& v = j[g].value(k, json());
+        if (!IsInt(v) || (v.is_number_integer() && v.get<int64_t>() < 0))
+          return BadArgs(std::string(g) + "." + k + ": expected an integer >= 0 (" +
+                         (std::string(g) == "energy" ? "the sum of the task's allocation.energy "
+                                                       "energy_uj"
+                                                     : "how many samples were summed") +
+                         ")");
+        *field = v.get<int64_t>();
+      }
+      if (st.esamples == 0 && st.esum_uj != 0)
+        return BadArgs("energy.esum_" + t.id + " = " + std::to_string(st.esum_uj) +
+                       " but samples.esamples_" + t.id + " = 0");
+    }
     if (st.status != "pending" && st.started_ms > a.now_ms)
       return BadArgs("started.started_" + t.id + " = " + std::to_string(st.started_ms) +
                      " is after now = " + std::to_string(a.now_ms));
@@ -232,6 +268,12 @@ int64_t OriginMs(const ShortArgs& a) {
   return o;
 }
 
+double TaskEnergy(const AllocSetup& s, const ShortArgs& a, std::size_t i) {
+  const ShortTask& t = a.tasks[i];
+  if (t.esamples > 0) return static_cast<double>(t.esum_uj) / static_cast<double>(t.esamples) / 1e6;
+  return s.instance.tasks[i].energy;
+}
+
 std::vector<TaskInterval> Intervals(const AllocSetup& s, const ShortArgs& a) {
   std::vector<std::pair<int64_t, std::size_t>> order;
   for (std::size_t i = 0; i < a.tasks.size(); ++i)
@@ -248,7 +290,8 @@ std::vector<TaskInterval> Intervals(const AllocSetup& s, const ShortArgs& a) {
     iv.start_s = static_cast<double>(start) / 1000.0;
     int64_t end = iv.done ? std::max(t.ended_ms, start) : std::max(a.now_ms, start);
     iv.end_s = static_cast<double>(end) / 1000.0;
-    iv.energy = s.instance.tasks[i].energy;
+    iv.energy = TaskEnergy(s, a, i);
+    iv.samples = t.esamples;
     out.push_back(iv);
   }
   return out;
@@ -342,7 +385,7 @@ Result<Request> BuildRequest(const AllocSetup& s, const json& args) {
       if (a.tasks[q].status != "done") t.after.push_back(inst.tasks[q].id);
     t.status = t.after.empty() ? TaskStatus::kReady : TaskStatus::kBlocked;
     for (int k = 0; k < m; ++k) t.duration.push_back(Expected(dm, it.id, inst.agents[k].id));
-    t.energy = it.energy;
+    t.energy = it.energy;  // the expectation for a task still to come
     if (st.status == "human" || st.status == "robot") {
       const std::string& who = CellAgent(s, st.by);
       int k = 0;
@@ -357,6 +400,7 @@ Result<Request> BuildRequest(const AllocSetup& s, const json& args) {
         return BadArgs("status.status_" + it.id + " = " + st.status + ", who is not capable of it");
       t.status = TaskStatus::kRunning;
       t.agent = who;
+      if (who == s.human_id) t.energy = TaskEnergy(s, a, static_cast<std::size_t>(i));
       r.agents[k].available = false;
       r.agents[k].running_task = it.id;
       r.agents[k].free_at_s = static_cast<double>(st.started_ms) / 1000.0 + *t.duration[k];
@@ -429,6 +473,57 @@ Result<json> Allocate(const AllocSetup* setup, const json& args) {
         "needs the plugin's config section (plugins: {hrc.allocation.hfsm: {config_dir, cell, "
         "policy, ...}} in the cell file); without one only the full request form works");
   return AllocateShort(*setup, args);
+}
+
+namespace {
+
+Status BadEnergy(const std::string& m) { return InvalidArgument("allocation.energy args: " + m); }
+
+}  // namespace
+
+Result<json> EnergyOfPosture(const WorkloadModel& m, const json& args) {
+  std::string joints;
+  for (const auto& [joint, rest] : m.rest_deg) joints += (joints.empty() ? "" : ", ") + joint;
+  if (!args.is_object())
+    return BadEnergy("expected a JSON object of joint angles in degrees (" + joints + ")");
+  for (auto it = args.begin(); it != args.end(); ++it)
+    if (!m.rest_deg.count(it.key()))
+      return BadEnergy("field '" + it.key() + "': not a joint of the workload model (" + joints +
+                       ")");
+  JointAngles angles;
+  for (const auto& [joint, rest] : m.rest_deg) {
+    if (!args.contains(joint))
+      return BadEnergy("field '" + joint + "': missing (every joint is needed: " + joints + ")");
+    const json& v = args[joint];
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || std::fabs(v.get<double>()) > 360)
+      return BadEnergy("field '" + joint + "': expected an angle in degrees in [-360, 360], got " +
+                       v.dump());
+    angles[joint] = v.get<double>();
+  }
+  auto e = Energy(m, angles);
+  if (!e.ok()) return e.status();
+  json used = json::object();
+  for (const auto& [joint, rest] : m.rest_deg)
+    used[joint] = {{"rest_deg", rest}, {"k", m.stiffness.at(joint)}};
+  return json{{"energy_uj", static_cast<int64_t>(std::llround(*e * 1e6))},
+              {"energy", *e},
+              {"joints", used}};
+}
+
+json RerunEnergy(const json& args, const json& recorded) {
+  if (!recorded.is_object() || !recorded.contains("joints") || !recorded["joints"].is_object())
+    return {{"error", "the recorded allocation.energy result has no joints {rest_deg, k}"}};
+  WorkloadModel m;
+  for (const auto& [joint, p] : recorded["joints"].items()) {
+    if (!p.is_object() || !p.contains("rest_deg") || !p["rest_deg"].is_number() ||
+        !p.contains("k") || !p["k"].is_number())
+      return {{"error", "the recorded joints." + joint + " is not {rest_deg, k}"}};
+    m.rest_deg[joint] = p["rest_deg"].get<double>();
+    m.stiffness[joint] = p["k"].get<double>();
+  }
+  auto r = EnergyOfPosture(m, args);
+  if (!r.ok()) return {{"error", r.status().ToString()}};
+  return *r;
 }
 
 json RerunAllocate(const json& args, const json& recorded) {

@@ -8,7 +8,10 @@
 // time from `started` and the duration model (duration.h) updated with every completed
 // task's observed duration (ended - started) in order of completion (ties: task-file
 // order), the worker's workload integrals over the [started, ended-or-now] intervals of
-// the human's tasks (rest energy elsewhere) from the first start on, and a seed that is
+// the human's tasks (rest energy elsewhere) from the first start on, each at its measured
+// energy (the mean of the allocation.energy results of the worker's joint-angle samples
+// that the model sums in its esum/esamples groups) or, with no sample yet, its posture
+// profile's, and a seed that is
 // the config seed mixed with `now` (two agents asking at one instant get one decision).
 // The short form carries no incumbent: the planned policy re-plans from its greedy and
 // list candidates each time.
@@ -36,6 +39,7 @@ struct AllocSetup {
   uint64_t seed = 1;
   bool learn_durations = true;     // update expected durations from completed tasks
   std::string human_id, robot_id;  // the cell's agents behind the model's human / robot
+  WorkloadModel workload_model;    // Eq. 4 (allocation.energy): the cell's calibration
 };
 
 // Config section (a JSON object; the daemon adds "cell_dir", the cell file's directory):
@@ -51,7 +55,7 @@ struct AllocSetup {
 // Errors name the field (plugins.<id>.<field>) and, for the cell files, the file.
 Result<AllocSetup> SetupFromConfig(const nlohmann::json& section);
 // The same with the cell already turned into an instance (tests); `cell`, `config_dir`
-// and `agents` are then ignored.
+// and `agents` are then ignored, and the workload model is DefaultCalibration()'s.
 Result<AllocSetup> SetupFromInstance(Instance inst, const nlohmann::json& section);
 
 // True when `args` is the full Request form (it has "version" or "tasks").
@@ -62,6 +66,10 @@ struct ShortTask {
   std::string status;  // pending | human | robot | done
   std::string by;      // none | human | robot
   int64_t started_ms = 0, ended_ms = 0;
+  // Groups energy (esum_Tk: the sum of the task's allocation.energy results in µJ, i.e.
+  // energy × 1e6) and samples (esamples_Tk: how many). Both groups or neither; 0 when
+  // absent (the profile energy is used).
+  int64_t esum_uj = 0, esamples = 0;
 };
 struct ShortArgs {
   std::string agent;  // human | robot
@@ -75,10 +83,14 @@ struct TaskInterval {
   std::string task, agent;  // agent: the cell's id (e.g. "panda")
   double start_s = 0, end_s = 0;
   bool done = false;
-  double energy = 0;  // the worker's posture energy for the task (Eq. 4)
+  double energy = 0;    // the worker's energy on the task (Eq. 4): TaskEnergy
+  int64_t samples = 0;  // joint-angle samples behind `energy`; 0: the profile's
 };
+// The energy of task i for the workload: the measured mean esum_uj / esamples / 1e6 when
+// the task has at least one sample, else the Eq. 4 energy of its posture profile.
+double TaskEnergy(const AllocSetup& s, const ShortArgs& a, std::size_t i);
 // Every task that was taken (status not pending) and names its agent, in start order
-// (ties: task-file order).
+// (ties: task-file order); energies from TaskEnergy.
 std::vector<TaskInterval> Intervals(const AllocSetup& s, const ShortArgs& a);
 // The assembly's time origin in ms: the earliest start of a taken task, else now.
 int64_t OriginMs(const ShortArgs& a);
@@ -111,6 +123,17 @@ Result<nlohmann::json> AllocateShort(const AllocSetup& s, const nlohmann::json& 
 // What allocation.allocate does: the full form gives the Decision JSON (DecideJson),
 // the short form the result above (`setup` null: kFailedPrecondition, no config).
 Result<nlohmann::json> Allocate(const AllocSetup* setup, const nlohmann::json& args);
+
+// allocation.energy (docs/allocation.md, "The energy action"): Eq. 4 of one joint-angle
+// sample. args: exactly the eight joints (trunk, neck, shoulder_left, shoulder_right,
+// elbow_left, elbow_right, wrist_left, wrist_right), numbers of degrees in [-360, 360].
+// Result: {energy_uj: round(E × 1e6), energy: E, joints: {<joint>: {rest_deg, k}}} — the
+// rest angles and stiffnesses used, so replay re-runs it from the record alone. A missing,
+// unknown or non-numeric field is kInvalidArgument naming it.
+Result<nlohmann::json> EnergyOfPosture(const WorkloadModel& m, const nlohmann::json& args);
+// Replay's pure re-run of a recorded ok allocation.energy result: EnergyOfPosture(args)
+// under the recorded `joints`; {"error": ...} when they or the args do not read.
+nlohmann::json RerunEnergy(const nlohmann::json& args, const nlohmann::json& recorded_result);
 
 // Replay's pure re-run of a recorded ok result: for a short-form result, the recorded
 // result with `answer` = DecideJson(recorded.request) and decision/task/policy mapped

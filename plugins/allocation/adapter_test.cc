@@ -47,6 +47,18 @@ json Args(const std::string& agent, int64_t now,
   return a;
 }
 
+// Adds the measured-energy groups: per task {esum_uj, esamples}, 0/0 for the others.
+json WithEnergy(json a, const std::map<std::string, std::pair<int64_t, int64_t>>& e) {
+  a["energy"] = json::object();
+  a["samples"] = json::object();
+  for (const char* id : {"A", "B", "C"}) {
+    auto it = e.find(id);
+    a["energy"][std::string("esum_") + id] = it == e.end() ? 0 : it->second.first;
+    a["samples"][std::string("esamples_") + id] = it == e.end() ? 0 : it->second.second;
+  }
+  return a;
+}
+
 TEST(Adapter, StartOfTheAssembly) {
   AllocSetup s = HandSetup({{"seed", 7}});
   EXPECT_EQ(s.human_id, "human");
@@ -131,6 +143,133 @@ TEST(Adapter, WorkloadCountsTheRunningHumanTaskUpToNow) {
   EXPECT_DOUBLE_EQ(r->workload_state.elapsed_s, 3.0);
   EXPECT_DOUBLE_EQ(r->workload_state.eq5_integral, ws.eq5_integral);
   EXPECT_DOUBLE_EQ(r->agents[0].free_at_s, 3.0);
+}
+
+// issue 5: a taken task's energy is the mean of its joint-angle samples, not its profile.
+TEST(Adapter, MeasuredEnergyReplacesTheProfileOfTakenTasks) {
+  AllocSetup s = HandSetup({{"e_limit", 0.25}});
+  // A (profile 0.3) done by the human over [0, 2.5 s], two samples of 0.5 and 0.7; C
+  // (profile 0.5) running on the human since 3 s with one sample of 0.1; now 5 s.
+  json base = Args("robot", 5000,
+                   {{"A", {"done", "human", 0, 2500}},
+                    {"B", {"done", "robot", 0, 1000}},
+                    {"C", {"human", "human", 3000, 0}}});
+  json args = WithEnergy(base, {{"A", {1200000, 2}}, {"C", {100000, 1}}});
+  auto r = BuildRequest(s, args);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  WorkloadParams wp;
+  wp.limit = 0.25;
+  WorkloadState want = Advance(Advance(Advance({}, 0.6, 2.5, wp), 0.0, 0.5, wp), 0.1, 2.0, wp);
+  EXPECT_DOUBLE_EQ(r->workload_state.eq5_integral, want.eq5_integral);
+  EXPECT_DOUBLE_EQ(r->workload_state.excess, want.excess);
+  WorkloadState profile = Advance(Advance(Advance({}, 0.3, 2.5, wp), 0.0, 0.5, wp), 0.5, 2.0, wp);
+  EXPECT_NE(r->workload_state.eq5_integral, profile.eq5_integral);
+  // The running human task carries its measured mean as its expectation.
+  ASSERT_EQ(r->tasks.size(), 1u);
+  EXPECT_DOUBLE_EQ(r->tasks[0].energy, 0.1);
+  // Without the groups (or with no samples) the profile energies are used.
+  auto p = BuildRequest(s, base);
+  ASSERT_TRUE(p.ok()) << p.status().ToString();
+  EXPECT_DOUBLE_EQ(p->workload_state.eq5_integral, profile.eq5_integral);
+  EXPECT_DOUBLE_EQ(p->tasks[0].energy, 0.5);
+  auto z = BuildRequest(s, WithEnergy(base, {}));
+  ASSERT_TRUE(z.ok()) << z.status().ToString();
+  EXPECT_EQ(ToJson(*z), ToJson(*p));
+  // Intervals (the charts read them) carry the same energies.
+  auto sa = ParseShortArgs(s, args);
+  ASSERT_TRUE(sa.ok());
+  auto iv = Intervals(s, *sa);
+  ASSERT_EQ(iv.size(), 3u);
+  EXPECT_EQ(iv[0].task, "A");
+  EXPECT_DOUBLE_EQ(iv[0].energy, 0.6);
+  EXPECT_EQ(iv[0].samples, 2);
+  EXPECT_EQ(iv[2].task, "C");
+  EXPECT_DOUBLE_EQ(iv[2].energy, 0.1);
+  // Pending tasks keep the profile as the expectation for the future.
+  auto start = BuildRequest(s, WithEnergy(Args("robot", 0, {}), {}));
+  ASSERT_TRUE(start.ok());
+  EXPECT_DOUBLE_EQ(start->tasks[2].energy, 0.5);
+}
+
+TEST(Adapter, EnergyGroupsComeTogetherAndNameTheirFields) {
+  AllocSetup s = HandSetup();
+  auto err = [&](json a) {
+    auto r = BuildRequest(s, a);
+    EXPECT_FALSE(r.ok());
+    return r.ok() ? std::string() : r.status().ToString();
+  };
+  json a = WithEnergy(Args("robot", 0, {}), {});
+  a.erase("samples");
+  EXPECT_NE(err(a).find("samples: missing"), std::string::npos) << err(a);
+  a = WithEnergy(Args("robot", 0, {}), {});
+  a["energy"].erase("esum_B");
+  EXPECT_NE(err(a).find("energy.esum_B"), std::string::npos);
+  a = WithEnergy(Args("robot", 0, {}), {});
+  a["samples"]["esamples_A"] = -1;
+  EXPECT_NE(err(a).find("samples.esamples_A"), std::string::npos);
+  a = WithEnergy(Args("robot", 0, {}), {{"A", {5, 0}}});
+  EXPECT_NE(err(a).find("energy.esum_A"), std::string::npos);
+  a = WithEnergy(Args("robot", 0, {}), {});
+  a["energy"]["esum_T9"] = 0;
+  EXPECT_NE(err(a).find("energy.esum_T9"), std::string::npos);
+}
+
+// allocation.energy: Eq. 4 of a sample. A task's profile angles give the energy the
+// adapter used for it before (the instance's), under the cell's calibration.
+TEST(Adapter, EnergyOfPostureIsEq4WithTheCellsCalibration) {
+  auto s = SetupFromConfig(
+      {{"config_dir", testing::ConfigDir()}, {"cell", "crusher"}, {"e_limit", 0.4}});
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  auto cell = LoadCell(testing::ConfigDir(), "crusher");
+  ASSERT_TRUE(cell.ok());
+  for (const auto& t : cell->tasks) {
+    json args = json::object();
+    for (const auto& [joint, rest] : cell->workload.rest_deg) {
+      auto a = t.posture.find(joint);
+      args[joint] = a == t.posture.end() ? rest : a->second;
+    }
+    auto e = EnergyOfPosture(s->workload_model, args);
+    ASSERT_TRUE(e.ok()) << t.id << ": " << e.status().ToString();
+    const InstanceTask* it = nullptr;
+    for (const auto& x : s->instance.tasks)
+      if (x.id == t.id) it = &x;
+    ASSERT_NE(it, nullptr);
+    EXPECT_DOUBLE_EQ((*e)["energy"].get<double>(), it->energy) << t.id;
+    EXPECT_EQ((*e)["energy_uj"].get<int64_t>(), std::llround(it->energy * 1e6)) << t.id;
+    EXPECT_EQ(RerunEnergy(args, *e), *e) << t.id;
+  }
+  // A hand-checked value: every joint at its REBA edge gives 0.5 (docs/allocation.md).
+  json edges = {{"trunk", 60},          {"neck", 20},        {"shoulder_left", 90},
+                {"shoulder_right", 90}, {"elbow_left", 100}, {"elbow_right", 100},
+                {"wrist_left", 15},     {"wrist_right", 15}};
+  auto e = EnergyOfPosture(s->workload_model, edges);
+  ASSERT_TRUE(e.ok()) << e.status().ToString();
+  EXPECT_NEAR((*e)["energy"].get<double>(), 0.5, 1e-12);
+  EXPECT_EQ((*e)["energy_uj"], 500000);
+  // An altered recorded result is caught by the re-run.
+  json altered = *e;
+  altered["energy_uj"] = 500001;
+  EXPECT_NE(RerunEnergy(edges, altered), altered);
+  EXPECT_TRUE(RerunEnergy(edges, json{{"energy_uj", 1}}).contains("error"));
+  // Bad args name the field.
+  auto msg = [&](json a) {
+    auto r = EnergyOfPosture(s->workload_model, a);
+    EXPECT_FALSE(r.ok());
+    return r.ok() ? std::string() : r.status().ToString();
+  };
+  json a = edges;
+  a.erase("neck");
+  EXPECT_NE(msg(a).find("field 'neck': missing"), std::string::npos) << msg(a);
+  a = edges;
+  a["elbow_left"] = "bent";
+  EXPECT_NE(msg(a).find("field 'elbow_left'"), std::string::npos) << msg(a);
+  a = edges;
+  a["knee"] = 10;
+  EXPECT_NE(msg(a).find("field 'knee'"), std::string::npos) << msg(a);
+  a = edges;
+  a["trunk"] = 1000;
+  EXPECT_NE(msg(a).find("field 'trunk'"), std::string::npos) << msg(a);
+  EXPECT_FALSE(EnergyOfPosture(s->workload_model, json::array()).ok());
 }
 
 TEST(Adapter, DurationUpdatesInCompletionOrder) {

@@ -1,5 +1,10 @@
 // plugins/allocation/allocation_plugin.cc — hrc_allocation.so, kind "hrc.allocation/1".
 //
+// Action `allocation.energy` (docs/allocation.md, "The energy action"): Eq. 4 of one
+// joint-angle sample {trunk, neck, shoulder_*, elbow_*, wrist_*} under the cell's calibrated
+// stiffnesses and rest angles (config/agents/<human>.yaml, read with the cell); result
+// {energy_uj, energy, joints}. Pure, completed at once like allocate; needs the section.
+//
 // Action `allocation.allocate`, two forms of args (docs/allocation.md):
 //   - the full request JSON ("version"/"tasks" present): result = the decision JSON;
 //   - the model's short args {agent, now, status, by, started, ended}: the request is built
@@ -52,15 +57,33 @@ class Allocation final : public hrc::sdk::Plugin {
 
   // [thread-safe]: setup_ is immutable after construction.
   void StartAction(const hrc::sdk::Request& r) override {
-    if (r.action != "allocation.allocate") {
+    const std::string action(r.action);
+    if (action != "allocation.allocate" && action != "allocation.energy") {
       host().Fail(r.id,
-                  "unknown action " + std::string(r.action) + "; offered: allocation.allocate",
+                  "unknown action " + action + "; offered: allocation.allocate, allocation.energy",
                   host().Now());
       return;
     }
     nlohmann::json req = nlohmann::json::parse(r.args, nullptr, false);
     if (req.is_discarded()) {
-      host().Fail(r.id, "allocation.allocate: args are not JSON", host().Now());
+      host().Fail(r.id, action + ": args are not JSON", host().Now());
+      return;
+    }
+    if (action == "allocation.energy") {
+      if (!setup_) {
+        host().Fail(r.id,
+                    "allocation.energy needs the plugin's config section (plugins: "
+                    "{hrc.allocation.hfsm: {config_dir, cell, ...}} in the cell file): the "
+                    "stiffnesses and rest angles come from the cell's human agent",
+                    host().Now());
+        return;
+      }
+      auto e = hrc::alloc::EnergyOfPosture(setup_->workload_model, req);
+      if (!e.ok()) {
+        host().Fail(r.id, e.status().ToString(), host().Now());
+        return;
+      }
+      host().Complete(r.id, HRC_OUTCOME_OK, e->dump(), host().Now());
       return;
     }
     auto d = hrc::alloc::Allocate(setup_.get(), req);
@@ -75,7 +98,7 @@ class Allocation final : public hrc::sdk::Plugin {
   std::unique_ptr<const hrc::alloc::AllocSetup> setup_;  // null: no config section
 };
 
-constexpr const char* kActions[] = {"allocation.allocate", nullptr};
+constexpr const char* kActions[] = {"allocation.allocate", "allocation.energy", nullptr};
 
 }  // namespace
 

@@ -52,7 +52,8 @@ TEST(AllocationPlugin, LoadsAndAnswersLikeTheLibrary) {
   EXPECT_EQ(d->abi_major, HRC_ABI_MAJOR);
   EXPECT_STREQ(d->kind, HRC_KIND_ALLOCATION);
   EXPECT_STREQ(d->actions[0], "allocation.allocate");
-  EXPECT_EQ(d->actions[1], nullptr);
+  EXPECT_STREQ(d->actions[1], "allocation.energy");
+  EXPECT_EQ(d->actions[2], nullptr);
 
   Captured cap;
   hrc_host host{sizeof(hrc_host), &cap, Propose,     Complete, Log,
@@ -80,6 +81,11 @@ TEST(AllocationPlugin, LoadsAndAnswersLikeTheLibrary) {
   cap = {};
   p->start_action(p, hrc_request_id{9, 0, 0}, "allocation.other", "{}", 2, HRC_VTIME_NONE);
   EXPECT_EQ(cap.outcome, HRC_OUTCOME_FAILURE);
+  // allocation.energy needs the section (the calibration comes with the cell).
+  cap = {};
+  p->start_action(p, hrc_request_id{10, 0, 0}, "allocation.energy", "{}", 2, HRC_VTIME_NONE);
+  EXPECT_EQ(cap.outcome, HRC_OUTCOME_FAILURE);
+  EXPECT_NE(cap.json.find("config section"), std::string::npos) << cap.json;
   p->destroy(p);
   dlclose(h);
 }
@@ -136,6 +142,23 @@ TEST(AllocationPlugin, ShortArgsWithTheCellFromItsConfigSection) {
                   HRC_VTIME_NONE);
   EXPECT_EQ(cap.outcome, HRC_OUTCOME_OK);
   EXPECT_EQ(cap.json, DecideJson(nlohmann::json::parse(full))->dump());
+  // allocation.energy: Eq. 4 of a sample; every joint at its REBA edge gives 0.5.
+  const std::string edges =
+      R"({"trunk": 60, "neck": 20, "shoulder_left": 90, "shoulder_right": 90,
+          "elbow_left": 100, "elbow_right": 100, "wrist_left": 15, "wrist_right": 15})";
+  cap = {};
+  p->start_action(p, hrc_request_id{5, 0, 0}, "allocation.energy", edges.data(), edges.size(),
+                  HRC_VTIME_NONE);
+  ASSERT_EQ(cap.outcome, HRC_OUTCOME_OK) << cap.json;
+  auto e = nlohmann::json::parse(cap.json);
+  EXPECT_EQ(e["energy_uj"], 500000);
+  EXPECT_NEAR(e["energy"].get<double>(), 0.5, 1e-12);
+  const std::string no_neck = R"({"trunk": 60})";
+  cap = {};
+  p->start_action(p, hrc_request_id{6, 0, 0}, "allocation.energy", no_neck.data(), no_neck.size(),
+                  HRC_VTIME_NONE);
+  EXPECT_EQ(cap.outcome, HRC_OUTCOME_FAILURE);
+  EXPECT_NE(cap.json.find("field 'elbow_left': missing"), std::string::npos) << cap.json;
   p->destroy(p);
   g_config = "{}";
   dlclose(h);

@@ -1,6 +1,7 @@
 // sim/crusher/crusher.cc — see crusher.h.
 #include "sim/crusher/crusher.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +18,7 @@ constexpr int64_t kFailAfterNs = 1'000'000'000;  // a refused request's answer, 
 constexpr int kRankStart = 0;
 constexpr int kRankRequest = 1;
 constexpr int kRankHuman = 2;
+constexpr int kRankPosture = 3;
 
 uint64_t Fnv1a(std::string_view s) {
   uint64_t h = 0xcbf29ce484222325ull;
@@ -114,6 +116,31 @@ Result<SimConfig> ParseSimConfig(const json& section) {
                              " is outside [0, 0.9]");
     }
   }
+  if (section.contains("posture_period")) {
+    const json& v = section["posture_period"];
+    const double sec = v.is_number() ? v.get<double>() : -1;
+    if (!(sec >= 0 && sec <= 3600)) {
+      return InvalidArgument(
+          "sim.crusher: posture_period must be seconds in [0, 3600] (0 "
+          "disables the human.posture samples), e.g. 1, got " +
+          v.dump());
+    }
+    c.posture_period_ns = std::llround(sec * 1000.0) * kMs;
+    if (sec > 0 && c.posture_period_ns == 0) {
+      return InvalidArgument("sim.crusher: posture_period " + v.dump() +
+                             " is below 1 ms (the world's resolution); use 0 to disable");
+    }
+  }
+  if (section.contains("posture_noise_deg")) {
+    const json& v = section["posture_noise_deg"];
+    c.posture_noise_deg = v.is_number() ? v.get<double>() : -1;
+    if (!(c.posture_noise_deg >= 0 && c.posture_noise_deg <= 45)) {
+      return InvalidArgument(
+          "sim.crusher: posture_noise_deg must be degrees in [0, 45], e.g. 3, "
+          "got " +
+          v.dump());
+    }
+  }
   if (section.contains("output")) {
     c.output = section["output"].is_string() ? section["output"].get<std::string>() : "";
     if (c.output != "stdout" && c.output != "stderr" && c.output != "none") {
@@ -124,9 +151,10 @@ Result<SimConfig> ParseSimConfig(const json& section) {
   for (const auto& [k, v] : section.items()) {
     (void)v;
     if (k != "config_dir" && k != "cell" && k != "seed" && k != "spread" && k != "output" &&
-        k != "cell_dir") {
+        k != "posture_period" && k != "posture_noise_deg" && k != "cell_dir") {
       return InvalidArgument("sim.crusher: unknown config field '" + k +
-                             "' (known: config_dir, cell, seed, spread, output)");
+                             "' (known: config_dir, cell, seed, spread, output, posture_period, "
+                             "posture_noise_deg)");
     }
   }
   return c;
@@ -138,6 +166,17 @@ double Factor(uint64_t seed, std::string_view task, std::string_view step, doubl
   k += step;
   const double u = static_cast<double>(SplitMix(seed ^ Fnv1a(k)) >> 11) * 0x1.0p-53;  // [0, 1)
   return 1.0 + spread * (2.0 * u - 1.0);
+}
+
+int PostureAngle(uint64_t seed, std::string_view task, int64_t sample, std::string_view joint,
+                 double profile_deg, double noise_deg) {
+  std::string k(task);
+  k += "#posture#" + std::to_string(sample) + "#";
+  k += joint;
+  const double u = static_cast<double>(SplitMix(seed ^ Fnv1a(k)) >> 11) * 0x1.0p-53;  // [0, 1)
+  const long long deg = std::llround(profile_deg + noise_deg * (2.0 * u - 1.0));
+  const bool wrist = joint.substr(0, 6) == "wrist_";
+  return static_cast<int>(std::clamp<long long>(deg, wrist ? 0 : -180, 180));
 }
 
 Sim::Sim(alloc::Cell cell, SimConfig config) : cell_(std::move(cell)), config_(std::move(config)) {
@@ -165,6 +204,23 @@ Result<int64_t> Sim::HumanNs(const std::string& task) const {
   if (t == nullptr) return NotFound("no task '" + task + "' in cell " + cell_.name);
   if (!t->duration_human_s) return FailedPrecondition("task " + task + " has no human duration");
   return ScaledNs(*t->duration_human_s, Factor(config_.seed, task, "human", config_.spread));
+}
+
+Result<json> Sim::PostureArgs(const std::string& task, int64_t sample) const {
+  const alloc::TaskSpec* t = cell_.FindTask(task);
+  if (t == nullptr) return NotFound("no task '" + task + "' in cell " + cell_.name);
+  json args = {{"task", task}, {"sample", sample}};
+  for (const char* joint : kJoints) {
+    double profile = 0;
+    if (auto a = t->posture.find(joint); a != t->posture.end()) {
+      profile = a->second;
+    } else if (auto r = cell_.workload.rest_deg.find(joint); r != cell_.workload.rest_deg.end()) {
+      profile = r->second;
+    }
+    args[joint] =
+        PostureAngle(config_.seed, task, sample, joint, profile, config_.posture_noise_deg);
+  }
+  return args;
 }
 
 Result<size_t> Sim::FindStep(const std::string& task, const std::string& kind,
@@ -204,6 +260,24 @@ void Sim::ScheduleHuman(const std::string& task, int64_t entered) {
   a.payload = {{"name", kTaskDone}, {"args", {{"task", task}}}};
   a.note = "worker: " + task + " done (took " + Seconds(*d) + " s)";
   schedule_[Key{entered + *d, kRankHuman, task}] = std::move(a);
+}
+
+void Sim::SchedulePostures(const std::string& task, int64_t entered, int64_t due,
+                           const std::set<int64_t>& recorded) {
+  const int64_t period = config_.posture_period_ns;
+  if (period <= 0) return;
+  for (int64_t k = 0; entered + k * period < due; ++k) {
+    if (recorded.count(k)) continue;
+    auto args = PostureArgs(task, k);
+    if (!args.ok()) return;
+    Act a;
+    a.kind = Act::Kind::kPropose;
+    a.event_type = "observation";
+    a.payload = {{"name", kPostureName}, {"args", std::move(*args)}};
+    char key[64];
+    std::snprintf(key, sizeof key, "#%012lld", static_cast<long long>(k));
+    schedule_[Key{entered + k * period, kRankPosture, task + key}] = std::move(a);
+  }
 }
 
 std::vector<Act> Sim::Deliver(const json& record) {
@@ -248,7 +322,8 @@ std::vector<Act> Sim::Deliver(const json& record) {
     if (!awaiting_start_) {  // a new run (run.new): the old run's tasks are gone
       instructed_.clear();
       for (auto it = schedule_.begin(); it != schedule_.end();) {
-        it = std::get<1>(it->first) == kRankHuman ? schedule_.erase(it) : std::next(it);
+        const int rank = std::get<1>(it->first);
+        it = rank == kRankHuman || rank == kRankPosture ? schedule_.erase(it) : std::next(it);
       }
       finished_ = false;
       ScheduleStart(t);
@@ -293,6 +368,7 @@ void Sim::Begin(const std::string& task, int64_t t, std::vector<Act>* out) {
     return;
   }
   ScheduleHuman(task, t);
+  SchedulePostures(task, t, t + *d, {});
   Act p;
   p.kind = Act::Kind::kPropose;
   p.event_type = "observation";
@@ -413,6 +489,7 @@ void Sim::Resume(int64_t last_vtime, const json& own_events) {
   bool started = false;
   std::map<std::string, int64_t> begun;  // task -> vtime the worker began it
   std::set<std::string> done;
+  std::map<std::string, std::set<int64_t>> sampled;  // task -> recorded posture samples
   if (own_events.is_array()) {
     for (const auto& e : own_events) {
       if (!e.is_object()) continue;
@@ -426,13 +503,19 @@ void Sim::Resume(int64_t last_vtime, const json& own_events) {
         if (!task.empty()) begun[task] = args.value("at_ns", e.value("vtime", int64_t{0}));
       } else if (type == "human_signal" && name == kTaskDone) {
         done.insert(Str(args, "task"));
+      } else if (type == "observation" && name == kPostureName) {
+        if (args.contains("sample") && args["sample"].is_number_integer()) {
+          sampled[Str(args, "task")].insert(args["sample"].get<int64_t>());
+        }
       }
     }
   }
   if (!started) ScheduleStart(std::max<int64_t>(0, last_vtime));
   for (const auto& [task, at] : begun) {
     instructed_.insert(task);
-    if (!done.count(task)) ScheduleHuman(task, at);
+    if (done.count(task)) continue;
+    ScheduleHuman(task, at);
+    if (auto d = HumanNs(task); d.ok()) SchedulePostures(task, at, at + *d, sampled[task]);
   }
 }
 

@@ -33,15 +33,31 @@ struct SimConfig {
                                   // <= 0.9. Default: 0.15
   std::string output = "stdout";  // where the event lines go: stdout | stderr | none.
                                   // Default: stdout (hrcd's log, beside the speech lines)
+  int64_t posture_period_ns = 1'000'000'000;  // key posture_period (seconds, whole ms):
+                                              // a human.posture sample every period while the
+                                              // worker is on a task; 0 disables. Default: 1 s
+  double posture_noise_deg = 3;  // each joint angle uniform in profile ± this, 0..45.
+                                 // Default: 3
 };
 
-// Reads {config_dir, cell, seed, spread, output, cell_dir}; `cell_dir` is what the daemon adds.
-// kInvalidArgument naming the field on a wrong type or range.
+// Reads {config_dir, cell, seed, spread, output, posture_period, posture_noise_deg, cell_dir};
+// `cell_dir` is what the daemon adds. kInvalidArgument naming the field on a wrong type or range.
 Result<SimConfig> ParseSimConfig(const nlohmann::json& section);
 
 // The seeded duration factor of (task, step): uniform in [1 - spread, 1 + spread], a pure
 // function of its arguments (SplitMix64 over seed ^ FNV-1a("task#step")).
 double Factor(uint64_t seed, std::string_view task, std::string_view step, double spread);
+
+// The upper-body joints of a human.posture sample (paper 001 Eq. 4; docs/allocation.md).
+inline constexpr const char* kJoints[] = {"trunk",          "neck",       "shoulder_left",
+                                          "shoulder_right", "elbow_left", "elbow_right",
+                                          "wrist_left",     "wrist_right"};
+
+// One joint angle of sample `sample` of `task`, whole degrees: profile_deg + noise_deg ×
+// (2u − 1), u ∈ [0, 1) from SplitMix64 over seed ^ FNV-1a("task#posture#sample#joint"),
+// rounded; clamped to [-180, 180], wrists (a magnitude) to [0, 180]. Pure.
+int PostureAngle(uint64_t seed, std::string_view task, int64_t sample, std::string_view joint,
+                 double profile_deg, double noise_deg);
 
 // The observation the world proposes when the worker begins a task, so that a restart
 // finds the pending task_done in the world's own recorded events. The model declares no
@@ -49,6 +65,10 @@ double Factor(uint64_t seed, std::string_view task, std::string_view step, doubl
 inline constexpr const char* kInstructedName = "crusher.instructed";
 inline constexpr const char* kStartSignal = "start_signal";
 inline constexpr const char* kTaskDone = "task_done";
+// The worker's joint angles while on a task: {task, sample, trunk, neck, shoulder_*,
+// elbow_*, wrist_*} (ints, degrees), the first at the instruction, then every
+// posture_period while the task runs (none at or after its task_done).
+inline constexpr const char* kPostureName = "human.posture";
 
 // One thing the world does, at the virtual time given to TakeDue (or at once).
 struct Act {
@@ -75,6 +95,9 @@ class Sim {
   // Robot: the task's robot duration divided over its elementary steps, step `step`.
   Result<int64_t> RobotStepNs(const std::string& task, size_t step) const;
   Result<int64_t> HumanNs(const std::string& task) const;
+  // The args of sample `sample` of `task`'s human.posture: {task, sample, <joint>: int...}
+  // around the task's ergonomic profile (a joint the profile lacks: its rest angle).
+  Result<nlohmann::json> PostureArgs(const std::string& task, int64_t sample) const;
   // The index of the elementary step of `task` with this kind, object and target.
   Result<size_t> FindStep(const std::string& task, const std::string& kind,
                           const std::string& object, const std::string& target) const;
@@ -105,8 +128,10 @@ class Sim {
   // After a restart: the last recorded vtime and the world's own recorded events
   // (core: {type, vtime, name, args[, request, outcome, action]}). Reschedules the
   // start_signal if it is not recorded, and every task_done whose crusher.instructed is
-  // recorded but whose task_done is not. In-flight motion requests come back through
-  // Deliver + Start (the core re-issues them with their original issue time).
+  // recorded but whose task_done is not, with that task's human.posture samples that are
+  // not recorded (at their original times; one due before last_vtime comes at once). In-flight
+  // motion requests come back through Deliver + Start (the core re-issues them with their original
+  // issue time).
   void Resume(int64_t last_vtime, const nlohmann::json& own_events);
 
   const alloc::Cell& cell() const { return cell_; }
@@ -118,6 +143,10 @@ class Sim {
   using Key = std::tuple<int64_t, int, std::string>;
   void ScheduleStart(int64_t t);
   void ScheduleHuman(const std::string& task, int64_t entered);
+  // The human.posture samples of `task` begun at `entered`, due at `due`: sample k at
+  // entered + k × period while < due, except those in `recorded`.
+  void SchedulePostures(const std::string& task, int64_t entered, int64_t due,
+                        const std::set<int64_t>& recorded);
   // The worker began `task` at t: schedule its task_done, propose crusher.instructed.
   // Once per task and run.
   void Begin(const std::string& task, int64_t t, std::vector<Act>* out);

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <set>
 
 namespace hrc::crusher {
 namespace {
@@ -18,13 +19,15 @@ std::string ConfigDir() {
   return std::string(s ? s : ".") + "/config";
 }
 
-Sim MakeSim(double spread = 0.15, uint64_t seed = 1) {
+// Posture samples off unless asked for: the tests of the task_done schedule see only it.
+Sim MakeSim(double spread = 0.15, uint64_t seed = 1, int64_t posture_period_ns = 0) {
   auto cell = alloc::LoadCell(ConfigDir(), "crusher");
   EXPECT_TRUE(cell.ok()) << cell.status().ToString();
   SimConfig c;
   c.config_dir = ConfigDir();
   c.seed = seed;
   c.spread = spread;
+  c.posture_period_ns = posture_period_ns;
   return Sim(cell.ok() ? *cell : alloc::Cell{}, c);
 }
 
@@ -295,6 +298,117 @@ TEST(CrusherSim, ANewRunProposesTheStartSignalAgain) {
   EXPECT_EQ(acts[0].payload["name"], "start_signal");
 }
 
+// Every Act the world has scheduled, in order, until nothing is left.
+std::vector<std::pair<int64_t, Act>> Drain(Sim* s) {
+  std::vector<std::pair<int64_t, Act>> out;
+  while (auto t = s->NextTime()) {
+    for (auto& a : s->TakeDue(*t)) out.push_back({*t, std::move(a)});
+  }
+  return out;
+}
+
+TEST(CrusherPosture, AnglesAreSeededAroundTheProfileWithinTheNoise) {
+  for (int k = 0; k < 50; ++k) {
+    const int a = PostureAngle(1, "T5", k, "trunk", 20, 3);
+    EXPECT_EQ(a, PostureAngle(1, "T5", k, "trunk", 20, 3));
+    EXPECT_GE(a, 17);
+    EXPECT_LE(a, 23);
+  }
+  std::set<int> seen;
+  for (int k = 0; k < 50; ++k) seen.insert(PostureAngle(1, "T5", k, "neck", 25, 3));
+  EXPECT_GE(seen.size(), 5u);  // it does vary with the sample index
+  EXPECT_EQ(PostureAngle(1, "T5", 0, "neck", 25, 0), 25);
+  EXPECT_GE(PostureAngle(1, "T5", 0, "wrist_left", 0, 10), 0);  // a magnitude
+  bool seed_matters = false;
+  for (int k = 0; k < 10; ++k)
+    seed_matters |=
+        PostureAngle(1, "T5", k, "trunk", 20, 3) != PostureAngle(2, "T5", k, "trunk", 20, 3);
+  EXPECT_TRUE(seed_matters);
+}
+
+TEST(CrusherPosture, SamplesEveryPeriodFromTheInstructionUntilBeforeTaskDone) {
+  Sim s = MakeSim(0.15, 1, kS);
+  (void)s.TakeDue(0);
+  const int64_t t0 = 7 * kS + 250 * kMs;
+  ASSERT_EQ(s.Deliver(Enter(t0, "T12")).size(), 1u);  // crusher.instructed
+  const int64_t d = *s.HumanNs("T12");
+  auto acts = Drain(&s);
+  ASSERT_FALSE(acts.empty());
+  const auto& last = acts.back();
+  EXPECT_EQ(last.second.payload["name"], kTaskDone);
+  EXPECT_EQ(last.first, t0 + d);
+  const alloc::TaskSpec* spec = s.cell().FindTask("T12");
+  ASSERT_NE(spec, nullptr);
+  int64_t k = 0;
+  for (size_t i = 0; i + 1 < acts.size(); ++i, ++k) {
+    const Act& a = acts[i].second;
+    ASSERT_EQ(a.event_type, "observation");
+    ASSERT_EQ(a.payload["name"], kPostureName);
+    EXPECT_EQ(acts[i].first, t0 + k * kS) << i;
+    const json& args = a.payload["args"];
+    EXPECT_EQ(args["task"], "T12");
+    EXPECT_EQ(args["sample"], k);
+    for (const char* j : kJoints) {
+      ASSERT_TRUE(args[j].is_number_integer()) << j;
+      EXPECT_NEAR(args[j].get<int>(), spec->posture.at(j), 3.5) << j;
+      EXPECT_EQ(args[j].get<int>(), PostureAngle(1, "T12", k, j, spec->posture.at(j), 3.0)) << j;
+    }
+  }
+  // ceil(d / 1 s) samples: the last one before task_done, none at or after it.
+  EXPECT_EQ(k, (d + kS - 1) / kS);
+  EXPECT_LT(t0 + (k - 1) * kS, t0 + d);
+
+  Sim off = MakeSim(0.15, 1, 0);  // posture_period 0: only task_done
+  (void)off.TakeDue(0);
+  (void)off.Deliver(Enter(t0, "T12"));
+  auto only = Drain(&off);
+  ASSERT_EQ(only.size(), 1u);
+  EXPECT_EQ(only[0].second.payload["name"], kTaskDone);
+}
+
+TEST(CrusherPosture, ResumeSchedulesTheRemainingSamplesAsAnUninterruptedRun) {
+  const int64_t t0 = 2 * kS;
+  Sim live = MakeSim(0.15, 1, 500 * kMs);
+  (void)live.TakeDue(0);
+  (void)live.Deliver(Enter(t0, "T1"));
+  auto want = Drain(&live);
+  ASSERT_GE(want.size(), 6u);  // T1 takes about 5 s: about 10 samples and task_done
+
+  // Killed after samples 0..2 were recorded, and sample 3 (due before the restart) was
+  // lost: the restart at last_vtime proposes 3 at once and the rest at their times.
+  json events = json::array({{{"type", "operator_command"},
+                              {"vtime", 0},
+                              {"name", "start_signal"},
+                              {"args", json::object()}},
+                             {{"type", "observation"},
+                              {"vtime", t0},
+                              {"name", kInstructedName},
+                              {"args", {{"task", "T1"}, {"at_ns", t0}}}}});
+  for (size_t i = 0; i < 3; ++i) {
+    events.push_back({{"type", "observation"},
+                      {"vtime", want[i].first},
+                      {"name", kPostureName},
+                      {"args", want[i].second.payload["args"]}});
+  }
+  Sim r = MakeSim(0.15, 1, 500 * kMs);
+  const int64_t restart = want[3].first + 100 * kMs;
+  r.Resume(restart, events);
+  auto got = Drain(&r);
+  ASSERT_EQ(got.size(), want.size() - 3);
+  for (size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].first, want[i + 3].first) << i;  // sample 3 at its time, due at once
+    EXPECT_EQ(got[i].second.payload.dump(), want[i + 3].second.payload.dump()) << i;
+  }
+  // A finished task gets no samples after a restart.
+  events.push_back({{"type", "human_signal"},
+                    {"vtime", want.back().first},
+                    {"name", "task_done"},
+                    {"args", {{"task", "T1"}}}});
+  Sim q = MakeSim(0.15, 1, 500 * kMs);
+  q.Resume(want.back().first, events);
+  EXPECT_FALSE(q.NextTime().has_value());
+}
+
 TEST(CrusherConfig, ResolvesConfigDirAgainstTheCellFileAndChecksFields) {
   auto c = ParseSimConfig(
       {{"cell_dir", "/x/config/cells"}, {"config_dir", ".."}, {"seed", 3}, {"spread", 0.2}});
@@ -307,6 +421,18 @@ TEST(CrusherConfig, ResolvesConfigDirAgainstTheCellFileAndChecksFields) {
   EXPECT_FALSE(ParseSimConfig({{"seed", -1}}).ok());
   EXPECT_FALSE(ParseSimConfig({{"sead", 1}}).ok());
   EXPECT_FALSE(ParseSimConfig({{"config_dir", 5}}).ok());
+  EXPECT_EQ(c->posture_period_ns, kS);  // default 1 s
+  EXPECT_EQ(c->posture_noise_deg, 3.0);
+  auto p = ParseSimConfig({{"posture_period", 0.25}, {"posture_noise_deg", 5}});
+  ASSERT_TRUE(p.ok()) << p.status().ToString();
+  EXPECT_EQ(p->posture_period_ns, 250 * kMs);
+  EXPECT_EQ(p->posture_noise_deg, 5.0);
+  EXPECT_EQ(ParseSimConfig({{"posture_period", 0}})->posture_period_ns, 0);
+  auto bad = ParseSimConfig({{"posture_period", "1s"}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("posture_period"), std::string::npos);
+  EXPECT_FALSE(ParseSimConfig({{"posture_period", 0.0001}}).ok());
+  EXPECT_FALSE(ParseSimConfig({{"posture_noise_deg", -1}}).ok());
 }
 
 }  // namespace

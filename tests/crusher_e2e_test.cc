@@ -78,6 +78,10 @@ struct Transcript {
   // Per task, from the log: the sum of energy_uj over its ok allocation.energy results
   // and how many (the request's task is the human.posture input of the step that made it).
   std::map<std::string, std::pair<int64_t, int64_t>> energy;
+  // task -> how many ok allocate results carry its duration_update, and whether each was
+  // in the result for the agent that did the task (result.agent == by_Tk's model agent).
+  std::map<std::string, int> duration_updates;
+  std::map<std::string, std::string> update_for;  // task -> result.agent of its update
   json last_alloc_args;    // the args of the last allocation.allocate request
   json last_alloc_result;  // and its ok result
 };
@@ -119,6 +123,11 @@ Transcript Read(const fs::path& dir) {
         ++t.allocate_ok;
         t.last_alloc_args = alloc_args[p.value("request", "")];
         t.last_alloc_result = p.value("result", json::object());
+        const json& u = t.last_alloc_result.value("duration_update", json());
+        if (u.is_object()) {
+          ++t.duration_updates[u.value("task", "")];
+          t.update_for[u.value("task", "")] = t.last_alloc_result.value("agent", "");
+        }
       }
       const json res = p.value("result", json::object());
       if (res.contains("policy") && res["policy"].is_string()) {
@@ -321,6 +330,12 @@ TEST_P(CrusherE2E, RunsToTheFinalStateWithEveryTaskDoneAndVerifies) {
     EXPECT_LE(d.value("started_" + k, int64_t{-1}), d.value("ended_" + k, int64_t{-2})) << k;
   }
   EXPECT_EQ(by_human, t.task_done);  // one task_done per task the worker did
+  // Duration updates, each an event: every completion is in exactly one allocate result,
+  // the completing agent's at its completion.
+  for (const auto& task : cell_.tasks) {
+    EXPECT_EQ(t.duration_updates[task.id], 1) << task.id;
+    EXPECT_EQ(t.update_for[task.id], d.value("by_" + task.id, "")) << task.id;
+  }
 
   // issue 5: joint-angle samples feed the workload.
   EXPECT_GT(t.postures, 2 * by_human) << "human.posture observations";

@@ -23,6 +23,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -231,6 +232,10 @@ struct RunChartData {
   std::vector<alloc::GanttBar> bars;
   std::vector<alloc::TaskInterval> intervals;  // parallel to bars: energy, samples
   std::vector<alloc::WorkloadPoint> curve;
+  // The duration_update of each allocate result that has one, in log order, once per
+  // (task, agent) (a result answering a request the model had cancelled repeats one);
+  // each with "vtime_s" and "seq" of its action_result.
+  json duration_updates = json::array();
   alloc::WorkloadState ws;
   double makespan_s = 0;
   bool finished = true;
@@ -255,6 +260,16 @@ Result<RunChartData> LoadRunChart(const AllocArgs& a) {
     end = std::max(end, i.end_s);
   }
   d.intervals = iv;
+  std::set<std::pair<std::string, std::string>> seen;
+  for (const auto& r : log->allocs) {
+    if (!r.result.contains("duration_update") || !r.result["duration_update"].is_object()) continue;
+    json u = r.result["duration_update"];
+    if (!seen.insert({u.value("task", std::string()), u.value("agent", std::string())}).second)
+      continue;
+    u["vtime_s"] = static_cast<double>(r.vtime) / 1e9;
+    u["seq"] = r.seq;
+    d.duration_updates.push_back(u);
+  }
   for (const auto& t : args->tasks) d.finished = d.finished && t.status == "done";
   d.makespan_s = end - origin;
   d.ws = alloc::IntegrateWorkload(iv, s->human_id, origin, end, s->instance.workload, &d.curve);
@@ -375,7 +390,8 @@ int RunSummary(const AllocArgs& a) {
                        {"peak_excess", d->ws.peak_excess},
                        {"time_over_eq5_s", d->ws.time_over_eq5_s},
                        {"time_over_excess_s", d->ws.time_over_excess_s},
-                       {"excess_violation", d->ws.excess_violation}})
+                       {"excess_violation", d->ws.excess_violation},
+                       {"duration_updates", d->duration_updates}})
                      .dump()
               << "\n";
     return kExitOk;
@@ -413,6 +429,13 @@ int RunSummary(const AllocArgs& a) {
       "(cap %.3f), time with X > cap: %.3f s, violation %.4f\n",
       d->ws.eq5_peak, d->ws.time_over_eq5_s, d->ws.peak_excess, inst.workload.excess_cap,
       d->ws.time_over_excess_s, d->ws.excess_violation);
+  std::printf("duration updates (from the allocation results): %zu\n", d->duration_updates.size());
+  for (const auto& u : d->duration_updates)
+    std::printf("  t=%8.3f s  %-4s %-6s observed %7.3f s, expected %7.3f -> %7.3f s (seq %llu)\n",
+                u.value("vtime_s", 0.0), u.value("task", std::string("?")).c_str(),
+                u.value("agent", std::string("?")).c_str(), u.value("observed_s", 0.0),
+                u.value("expected_before_s", 0.0), u.value("expected_after_s", 0.0),
+                static_cast<unsigned long long>(u.value("seq", uint64_t{0})));
   return kExitOk;
 }
 

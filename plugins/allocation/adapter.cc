@@ -331,36 +331,112 @@ WorkloadState IntegrateWorkload(const std::vector<TaskInterval>& intervals,
   return ws;
 }
 
-Result<Request> BuildRequest(const AllocSetup& s, const json& args) {
-  auto parsed = ParseShortArgs(s, args);
-  if (!parsed.ok()) return parsed.status();
-  const ShortArgs& a = *parsed;
+Result<DurationModel> LearnDurations(const AllocSetup& s, const ShortArgs& a,
+                                     std::vector<DurationUpdate>* updates) {
   const Instance& inst = s.instance;
   const int n = static_cast<int>(inst.tasks.size());
   const int m = static_cast<int>(inst.agents.size());
-
-  // Durations: the config's, updated with every completed task in completion order.
   DurationModel dm;
   for (const auto& t : inst.tasks)
     for (int k = 0; k < m; ++k)
       if (t.duration[k]) dm.base[{t.id, inst.agents[k].id}] = *t.duration[k];
-  if (s.learn_durations) {
-    std::vector<std::pair<int64_t, int>> done;
-    for (int i = 0; i < n; ++i)
-      if (a.tasks[i].status == "done" && a.tasks[i].by != "none")
-        done.push_back({a.tasks[i].ended_ms, i});
-    std::sort(done.begin(), done.end());
-    for (const auto& [end, i] : done) {
-      const ShortTask& t = a.tasks[i];
-      if (end <= t.started_ms) continue;  // no measurable duration
-      const std::string& who = CellAgent(s, t.by);
-      auto u = Update(dm, inst.tasks[i].id, who, static_cast<double>(end - t.started_ms) / 1000.0);
-      if (!u.ok())
-        return BadArgs("by.by_" + inst.tasks[i].id + " = " + t.by + ": " + u.status().message());
-      dm = std::move(*u);
+  if (!s.learn_durations) return dm;
+  std::vector<std::pair<int64_t, int>> done;
+  for (int i = 0; i < n; ++i)
+    if (a.tasks[i].status == "done" && a.tasks[i].by != "none")
+      done.push_back({a.tasks[i].ended_ms, i});
+  std::sort(done.begin(), done.end());
+  for (const auto& [end, i] : done) {
+    const ShortTask& t = a.tasks[i];
+    if (end <= t.started_ms) continue;  // no measurable duration
+    const std::string& id = inst.tasks[i].id;
+    const std::string& who = CellAgent(s, t.by);
+    const double observed = static_cast<double>(end - t.started_ms) / 1000.0;
+    auto u = Update(dm, id, who, observed);
+    if (!u.ok()) return BadArgs("by.by_" + id + " = " + t.by + ": " + u.status().message());
+    if (updates) {
+      DurationUpdate du;
+      du.task = id;
+      du.agent = who;
+      du.ended_ms = end;
+      du.observed_s = observed;
+      du.expected_before_s = Expected(dm, id, who).value_or(0);
+      du.expected_after_s = Expected(*u, id, who).value_or(0);
+      du.base_s = dm.base.at({id, who});
+      auto f = dm.factor.find(who);
+      du.factor_before = f == dm.factor.end() ? 1.0 : f->second;
+      du.factor_after = u->factor.at(who);
+      auto o = dm.observed.find({id, who});
+      if (o != dm.observed.end()) {
+        du.observed_n = o->second.first;
+        du.observed_mean_s = o->second.second;
+      }
+      du.factor_rate = dm.factor_rate;
+      du.prior_weight = dm.prior_weight;
+      updates->push_back(std::move(du));
     }
+    dm = std::move(*u);
   }
+  return dm;
+}
 
+json DurationUpdateJson(const DurationUpdate& u) {
+  return {{"task", u.task},
+          {"agent", u.agent},
+          {"observed_s", u.observed_s},
+          {"expected_before_s", u.expected_before_s},
+          {"expected_after_s", u.expected_after_s},
+          {"factor_after", u.factor_after},
+          {"inputs",
+           {{"base_s", u.base_s},
+            {"factor", u.factor_before},
+            {"observed_n", u.observed_n},
+            {"observed_mean_s", u.observed_mean_s},
+            {"factor_rate", u.factor_rate},
+            {"prior_weight", u.prior_weight}}}};
+}
+
+json RerunDurationUpdate(const json& rec) {
+  try {
+    const json& in = rec.at("inputs");
+    const std::string task = rec.at("task").get<std::string>();
+    const std::string agent = rec.at("agent").get<std::string>();
+    DurationModel m;
+    m.base[{task, agent}] = in.at("base_s").get<double>();
+    m.factor[agent] = in.at("factor").get<double>();
+    const int n = in.at("observed_n").get<int>();
+    if (n > 0) m.observed[{task, agent}] = {n, in.at("observed_mean_s").get<double>()};
+    m.factor_rate = in.at("factor_rate").get<double>();
+    m.prior_weight = in.at("prior_weight").get<double>();
+    const double observed = rec.at("observed_s").get<double>();
+    auto u = Update(m, task, agent, observed);
+    if (!u.ok()) return {{"error", u.status().ToString()}};
+    DurationUpdate du;
+    du.task = task;
+    du.agent = agent;
+    du.observed_s = observed;
+    du.expected_before_s = Expected(m, task, agent).value_or(0);
+    du.expected_after_s = Expected(*u, task, agent).value_or(0);
+    du.factor_after = u->factor.at(agent);
+    du.base_s = m.base.at({task, agent});
+    du.factor_before = m.factor.at(agent);
+    du.observed_n = n;
+    du.observed_mean_s = n > 0 ? m.observed.at({task, agent}).second : 0.0;
+    du.factor_rate = m.factor_rate;
+    du.prior_weight = m.prior_weight;
+    return DurationUpdateJson(du);
+  } catch (const json::exception& e) {
+    return {{"error", std::string("duration_update: ") + e.what()}};
+  }
+}
+
+namespace {
+
+// The full request for parsed short args under the learned duration model.
+Result<Request> RequestFrom(const AllocSetup& s, const ShortArgs& a, const DurationModel& dm) {
+  const Instance& inst = s.instance;
+  const int n = static_cast<int>(inst.tasks.size());
+  const int m = static_cast<int>(inst.agents.size());
   Request r;
   r.policy = s.policy;
   r.now_s = static_cast<double>(a.now_ms) / 1000.0;
@@ -414,6 +490,16 @@ Result<Request> BuildRequest(const AllocSetup& s, const json& args) {
   return r;
 }
 
+}  // namespace
+
+Result<Request> BuildRequest(const AllocSetup& s, const json& args) {
+  auto parsed = ParseShortArgs(s, args);
+  if (!parsed.ok()) return parsed.status();
+  auto dm = LearnDurations(s, *parsed, nullptr);
+  if (!dm.ok()) return dm.status();
+  return RequestFrom(s, *parsed, *dm);
+}
+
 AgentDecision MapDecision(const json& request, const json& answer, const std::string& agent) {
   AgentDecision d;
   std::string id;
@@ -457,12 +543,25 @@ json ResultJson(const std::string& agent, const json& request, const json& answe
 }  // namespace
 
 Result<json> AllocateShort(const AllocSetup& s, const json& args) {
-  auto r = BuildRequest(s, args);
+  auto parsed = ParseShortArgs(s, args);
+  if (!parsed.ok()) return parsed.status();
+  const ShortArgs& a = *parsed;
+  std::vector<DurationUpdate> updates;
+  auto dm = LearnDurations(s, a, &updates);
+  if (!dm.ok()) return dm.status();
+  auto r = RequestFrom(s, a, *dm);
   if (!r.ok()) return r.status();
   json req = ToJson(*r);
   auto ans = DecideJson(req);
   if (!ans.ok()) return ans.status();
-  return ResultJson(args["agent"].get<std::string>(), req, *ans);
+  json out = ResultJson(a.agent, req, *ans);
+  // The asking agent's own completion at this instant (docs/allocation.md, "Duration
+  // updates"): the update it made, recorded once in this agent's next result.
+  for (const auto& u : updates) {
+    if (u.ended_ms != a.now_ms || u.agent != CellAgent(s, a.agent)) continue;
+    out["duration_update"] = DurationUpdateJson(u);
+  }
+  return out;
 }
 
 Result<json> Allocate(const AllocSetup* setup, const json& args) {
@@ -531,7 +630,10 @@ json RerunAllocate(const json& args, const json& recorded) {
     const json& req = recorded["request"];
     auto ans = DecideJson(req);
     if (!ans.ok()) return {{"error", ans.status().ToString()}};
-    return ResultJson(recorded.value("agent", std::string()), req, *ans);
+    json out = ResultJson(recorded.value("agent", std::string()), req, *ans);
+    if (recorded.contains("duration_update"))
+      out["duration_update"] = RerunDurationUpdate(recorded["duration_update"]);
+    return out;
   }
   auto ans = DecideJson(args);
   if (!ans.ok()) return {{"error", ans.status().ToString()}};

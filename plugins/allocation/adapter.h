@@ -26,6 +26,7 @@
 
 #include "hrc/status.hpp"
 #include "plugins/allocation/decide.h"
+#include "plugins/allocation/duration.h"
 #include "plugins/allocation/instance.h"
 #include "plugins/allocation/sim.h"
 
@@ -105,6 +106,32 @@ WorkloadState IntegrateWorkload(const std::vector<TaskInterval>& intervals,
 // The full request for the short args. Pure.
 Result<Request> BuildRequest(const AllocSetup& s, const nlohmann::json& args);
 
+// One observed duration folded into the duration model (docs/allocation.md, "Duration
+// updates"), with Update's inputs for its (task, agent) so replay can re-run it alone.
+struct DurationUpdate {
+  std::string task, agent;  // agent: the cell's id
+  int64_t ended_ms = 0;
+  double observed_s = 0;                               // ended - started
+  double expected_before_s = 0, expected_after_s = 0;  // Expected(task, agent) around it
+  double factor_after = 1;                             // the agent's speed factor after it
+  // Update's inputs: base duration, the agent's factor, the pair's (count, mean) before.
+  double base_s = 0, factor_before = 1;
+  int observed_n = 0;
+  double observed_mean_s = 0;
+  double factor_rate = 0.3, prior_weight = 1.0;
+};
+// The config's durations updated with every completed task's observed duration, in order
+// of `ended` (ties: task-file order), as BuildRequest uses them; with `updates`, appends
+// each update in that order. No updates when s.learn_durations is false. Pure.
+Result<DurationModel> LearnDurations(const AllocSetup& s, const ShortArgs& a,
+                                     std::vector<DurationUpdate>* updates);
+// {task, agent, observed_s, expected_before_s, expected_after_s, factor_after,
+//  inputs: {base_s, factor, observed_n, observed_mean_s, factor_rate, prior_weight}}
+nlohmann::json DurationUpdateJson(const DurationUpdate& u);
+// Re-runs Update on a recorded duration_update's inputs and observed_s; the recomputed
+// JSON, or {"error": ...} when it does not read.
+nlohmann::json RerunDurationUpdate(const nlohmann::json& recorded_update);
+
 // The asking agent's view of a decision (docs/allocation.md, "Result"): `start` with its
 // task when answer.starts has a start for it (model human -> the request's human agent,
 // robot -> its first robot); `none` when no task of the request is ready or blocked
@@ -117,7 +144,10 @@ AgentDecision MapDecision(const nlohmann::json& request, const nlohmann::json& a
                           const std::string& agent);
 
 // The plugin's result for the short form:
-//   {decision, task?, agent, policy, request: <Request JSON>, answer: <Decision JSON>}
+//   {decision, task?, agent, policy, request: <Request JSON>, answer: <Decision JSON>,
+//    duration_update?}
+// duration_update (DurationUpdateJson) when the asking agent completed a task at `now`
+// (status done, by == agent, ended == now) and learn_durations is on; absent otherwise.
 Result<nlohmann::json> AllocateShort(const AllocSetup& s, const nlohmann::json& args);
 
 // What allocation.allocate does: the full form gives the Decision JSON (DecideJson),
@@ -137,8 +167,9 @@ nlohmann::json RerunEnergy(const nlohmann::json& args, const nlohmann::json& rec
 
 // Replay's pure re-run of a recorded ok result: for a short-form result, the recorded
 // result with `answer` = DecideJson(recorded.request) and decision/task/policy mapped
-// again for recorded.agent; for a full-form one, DecideJson(args). A request the library
-// rejects gives {"error": "<status>"}. The caller diffs it with the recorded result.
+// again for recorded.agent, and a recorded duration_update re-run (RerunDurationUpdate); for a
+// full-form one, DecideJson(args). A request the library rejects gives {"error": "<status>"}. The
+// caller diffs it with the recorded result.
 nlohmann::json RerunAllocate(const nlohmann::json& args, const nlohmann::json& recorded_result);
 
 }  // namespace hrc::alloc

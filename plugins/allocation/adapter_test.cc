@@ -293,6 +293,69 @@ TEST(Adapter, DurationUpdatesInCompletionOrder) {
   EXPECT_DOUBLE_EQ(*BuildRequest(fixed, args)->tasks[0].duration[0], 3.0);
 }
 
+// Part of issue 5's "duration updates, each update an event": the completing agent's next
+// result records the update its completion made, once; nobody else's does.
+TEST(Adapter, DurationUpdateInTheCompletingAgentsResultAtItsCompletion) {
+  AllocSetup s = HandSetup();
+  DurationModel dm;
+  dm.base[{"A", "human"}] = 2;
+  dm.base[{"A", "panda"}] = 3;
+  dm.base[{"B", "human"}] = 4;
+  dm.base[{"B", "panda"}] = 2;
+  dm.base[{"C", "human"}] = 3;
+  // The human finished A at 2.5 s (expected 2) and asks at that instant.
+  json h = Args("human", 2500, {{"A", {"done", "human", 0, 2500}}});
+  auto res = AllocateShort(s, h);
+  ASSERT_TRUE(res.ok()) << res.status().ToString();
+  ASSERT_TRUE(res->contains("duration_update")) << res->dump();
+  const json& u = (*res)["duration_update"];
+  DurationModel after = *Update(dm, "A", "human", 2.5);
+  EXPECT_EQ(u["task"], "A");
+  EXPECT_EQ(u["agent"], "human");
+  EXPECT_DOUBLE_EQ(u["observed_s"].get<double>(), 2.5);
+  EXPECT_DOUBLE_EQ(u["expected_before_s"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(u["expected_after_s"].get<double>(), *Expected(after, "A", "human"));
+  EXPECT_DOUBLE_EQ(u["factor_after"].get<double>(), after.factor.at("human"));
+  EXPECT_EQ(RerunAllocate(h, *res), *res);
+  // The robot asking at the same instant, or the human later: no update of theirs.
+  EXPECT_FALSE(AllocateShort(s, Args("robot", 2500, {{"A", {"done", "human", 0, 2500}}}))
+                   ->contains("duration_update"));
+  EXPECT_FALSE(AllocateShort(s, Args("human", 2600, {{"A", {"done", "human", 0, 2500}}}))
+                   ->contains("duration_update"));
+  EXPECT_FALSE(
+      AllocateShort(HandSetup({{"learn_durations", false}}), h)->contains("duration_update"));
+  // The robot finished B at 3 s after the human's A: its update comes after A's, as in
+  // BuildRequest (the robot's factor starts at 1, the human's A is already in the model).
+  json r = Args("robot", 3000,
+                {{"A", {"done", "human", 0, 2500}}, {"B", {"done", "robot", 1000, 3000}}});
+  auto rr = AllocateShort(s, r);
+  ASSERT_TRUE(rr.ok()) << rr.status().ToString();
+  ASSERT_TRUE(rr->contains("duration_update"));
+  const json& v = (*rr)["duration_update"];
+  DurationModel both = *Update(after, "B", "panda", 2.0);
+  EXPECT_EQ(v["task"], "B");
+  EXPECT_EQ(v["agent"], "panda");
+  EXPECT_DOUBLE_EQ(v["observed_s"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(v["expected_before_s"].get<double>(), *Expected(after, "B", "panda"));
+  EXPECT_DOUBLE_EQ(v["expected_after_s"].get<double>(), *Expected(both, "B", "panda"));
+  EXPECT_EQ(RerunAllocate(r, *rr), *rr);
+  // An altered recorded update is caught by the re-run; a mangled one gives an error.
+  json altered = *rr;
+  altered["duration_update"]["expected_after_s"] = 9.0;
+  EXPECT_NE(RerunAllocate(r, altered)["duration_update"], altered["duration_update"]);
+  json mangled = *rr;
+  mangled["duration_update"].erase("inputs");
+  EXPECT_TRUE(RerunAllocate(r, mangled)["duration_update"].contains("error"));
+  // LearnDurations lists both updates in completion order.
+  auto sa = ParseShortArgs(s, r);
+  ASSERT_TRUE(sa.ok());
+  std::vector<DurationUpdate> ups;
+  ASSERT_TRUE(LearnDurations(s, *sa, &ups).ok());
+  ASSERT_EQ(ups.size(), 2u);
+  EXPECT_EQ(ups[0].task, "A");
+  EXPECT_EQ(ups[1].task, "B");
+}
+
 TEST(Adapter, WaitAndNone) {
   AllocSetup s = HandSetup();
   // Only C is left, human only, the human free: the human starts it, the robot waits.

@@ -2,7 +2,8 @@
 // (daemon/core/replay.h PureRerun, adapter.h RerunAllocate) on a log fragment built here
 // record by record: a run_start with a one-invoke model, its step (the allocate request),
 // the plugin's ok result and its step. The untouched log replays clean with one re-run;
-// an altered `answer` or `decision` diverges at the action_result's seq.
+// an altered `answer`, `decision` or `duration_update` diverges at the action_result's
+// seq; likewise an allocation.energy result (RerunEnergy) with an altered energy_uj.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -45,6 +46,30 @@ states:
     final: true
 )";
 
+constexpr const char* kEnergyModel = R"(version: 1
+model: energy_replay
+actions:
+  allocation.energy:
+    class: allocation
+    deadline: 10s
+    result:
+      energy_uj: {type: int, min: 0, max: 2000000000}
+initial: scoring
+states:
+  - id: scoring
+    entry:
+      - invoke: allocation.energy
+        args: {trunk: 60, neck: 20, shoulder_left: 90, shoulder_right: 90, elbow_left: 100,
+               elbow_right: 100, wrist_left: 15, wrist_right: 15}
+        on_failure: {target: done}
+        on_timeout: {target: done}
+    transitions:
+      - on: allocation.energy
+        target: done
+  - id: done
+    final: true
+)";
+
 core::PureRerun Hook() {
   return [](const std::string&, const json& args, const json& recorded) -> std::optional<json> {
     return RerunAllocate(args, recorded);
@@ -71,8 +96,8 @@ json PluginResult() {
 }
 
 // run_start, its step, the action_result carrying `result`, its step.
-std::vector<store::Record> Log(const json& result) {
-  auto m = model::LoadModelText(kModel, "alloc_replay");
+std::vector<store::Record> Log(const json& result, const char* model_text = kModel) {
+  auto m = model::LoadModelText(model_text, "alloc_replay");
   EXPECT_TRUE(m.ok()) << m.status().ToString();
   std::vector<store::Record> out;
   auto add = [&](uint16_t type, const json& payload) {
@@ -86,7 +111,7 @@ std::vector<store::Record> Log(const json& result) {
   core::RunStart rs;
   rs.daemon_version = "test";
   rs.config = json::object();
-  rs.model_text = kModel;
+  rs.model_text = model_text;
   rs.model_hash = "-";
   add(core::rt::kRunStart, core::ToJson(rs));
   model::State state = model::InitialState(**m);
@@ -162,6 +187,69 @@ TEST(AllocReplay, AlteredDecisionForTheAgentDiverges) {
   ASSERT_TRUE(rep->divergence.has_value());
   EXPECT_EQ(rep->divergence->seq, 3u);
   EXPECT_EQ(rep->divergence->field, "result.decision");
+}
+
+TEST(AllocReplay, AlteredDurationUpdateDiverges) {
+  // The robot finished A at 3 s and asks then: its result records the update.
+  Instance inst = testing::TwoAgents(
+      {testing::T("A", 2, 3, {}, 0.3), testing::T("B", 4, 2), testing::T("C", 3, -1, {0}, 0.5)});
+  auto s = SetupFromInstance(inst, json::object());
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  json args = {{"agent", "robot"}, {"now", 3000}};
+  for (const char* g : {"status", "by", "started", "ended"}) args[g] = json::object();
+  for (const char* t : {"A", "B", "C"}) {
+    const bool a = std::string(t) == "A";
+    args["status"][std::string("status_") + t] = a ? "done" : "pending";
+    args["by"][std::string("by_") + t] = a ? "robot" : "none";
+    args["started"][std::string("started_") + t] = 0;
+    args["ended"][std::string("ended_") + t] = a ? 3000 : 0;
+  }
+  auto res = AllocateShort(*s, args);
+  ASSERT_TRUE(res.ok()) << res.status().ToString();
+  ASSERT_TRUE(res->contains("duration_update"));
+  core::ReplayOptions o;
+  o.pure_reruns = {{"allocation.allocate", Hook()}};
+  auto clean = ReplayRecords(Log(*res), o);
+  ASSERT_TRUE(clean.ok()) << clean.status().ToString();
+  EXPECT_FALSE(clean->divergence.has_value()) << clean->divergence->message;
+  json altered = *res;
+  altered["duration_update"]["observed_s"] = 2.0;
+  auto rep = ReplayRecords(Log(altered), o);
+  ASSERT_TRUE(rep.ok());
+  ASSERT_TRUE(rep->divergence.has_value());
+  EXPECT_EQ(rep->divergence->seq, 3u);
+  EXPECT_EQ(rep->divergence->field, "result.duration_update");
+}
+
+TEST(AllocReplay, EnergyResultReplaysAndAnAlteredOneDiverges) {
+  auto setup = SetupFromInstance(testing::TwoAgents({testing::T("A", 2, 3)}), json::object());
+  ASSERT_TRUE(setup.ok());
+  auto e = EnergyOfPosture(setup->workload_model, {{"trunk", 60},
+                                                   {"neck", 20},
+                                                   {"shoulder_left", 90},
+                                                   {"shoulder_right", 90},
+                                                   {"elbow_left", 100},
+                                                   {"elbow_right", 100},
+                                                   {"wrist_left", 15},
+                                                   {"wrist_right", 15}});
+  ASSERT_TRUE(e.ok()) << e.status().ToString();
+  core::ReplayOptions o;
+  o.pure_reruns = {
+      {"allocation.energy",
+       [](const std::string&, const json& args, const json& recorded) -> std::optional<json> {
+         return RerunEnergy(args, recorded);
+       }}};
+  auto clean = ReplayRecords(Log(*e, kEnergyModel), o);
+  ASSERT_TRUE(clean.ok()) << clean.status().ToString();
+  EXPECT_FALSE(clean->divergence.has_value()) << clean->divergence->message;
+  EXPECT_EQ(clean->reruns_checked, 1u);
+  json altered = *e;
+  altered["energy_uj"] = 400000;
+  auto rep = ReplayRecords(Log(altered, kEnergyModel), o);
+  ASSERT_TRUE(rep.ok());
+  ASSERT_TRUE(rep->divergence.has_value());
+  EXPECT_EQ(rep->divergence->seq, 3u);
+  EXPECT_EQ(rep->divergence->field, "result.energy_uj");
 }
 
 // On a real daemon log (a crusher run's data dir in $HRC_ALLOC_LOG; skipped without it):

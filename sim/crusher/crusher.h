@@ -104,7 +104,8 @@ class Sim {
 
   // A derived record ({"kind":"step",...} or {"kind":"idle",...}). Learns the issue time of
   // each request; when a taken transition of the step enters instructing_Tk, schedules
-  // task_done at vtime + HumanNs(Tk) and returns the crusher.instructed proposal (to make
+  // task_done at vtime + HumanNs(Tk) and Tk's human.posture samples (vtime + k × period
+  // while before it), and returns the crusher.instructed proposal (to make
   // now, at the record's vtime). A task the worker is doing that this world has not seen
   // begin (a restart lost its crusher.instructed) is taken from the next
   // allocation.allocate request's args (status_Tk == human, started_Tk ms), or, if the cell

@@ -1,7 +1,8 @@
 // sim/crusher/crusher_world.cc — `sim.crusher`, the hrc.world/1 plugin of the crusher
 // cell (paper 001): owns virtual time, answers the Panda's motion.* requests after seeded
 // durations, plays the worker (task_done after the worker's seeded duration of the task
-// they were instructed to do) and the operator (start_signal at the run's start).
+// they were instructed to do, and their joint angles on it as human.posture samples every
+// posture_period) and the operator (start_signal at the run's start).
 // The logic is sim/crusher/crusher.h (pure); this file is the ABI adapter.
 //
 // World protocol (DESIGN.md), as sim/script: Deliver learns each request's issue time and

@@ -14,6 +14,13 @@ namespace {
 
 constexpr double kEps = 1e-9;
 
+// Lexicographic (violation, makespan) with a relative tolerance: Schedule::Better.
+bool ScoreBetter(double v, double mk, double ov, double omk) {
+  if (v < ov - kEps * (1 + ov)) return true;
+  if (v > ov + kEps * (1 + ov)) return false;
+  return mk < omk - kEps * (1 + omk);
+}
+
 // The excess variant's X along one linear segment; adds the integral of (X - cap)^+.
 struct ExcessTrack {
   double x = 0;
@@ -47,9 +54,7 @@ struct ExcessTrack {
 }  // namespace
 
 bool Schedule::Better(const Schedule& o) const {
-  if (violation < o.violation - kEps * (1 + o.violation)) return true;
-  if (violation > o.violation + kEps * (1 + o.violation)) return false;
-  return makespan < o.makespan - kEps * (1 + o.makespan);
+  return ScoreBetter(violation, makespan, o.violation, o.makespan);
 }
 
 Problem ProblemFromInstance(const Instance& inst) {
@@ -288,6 +293,99 @@ Encoding GreedyEncoding(const Problem& p) {
   return e;
 }
 
+namespace {
+
+// The dispatcher of Dispatch() for the local search: the same arithmetic in the same
+// order, keeping the state before every position of the order (agents' free times, the
+// makespan so far, the worker's excess track), so that after a move only the suffix from
+// the first changed position is dispatched again. Results are bit-identical to Dispatch().
+class SuffixDispatcher {
+ public:
+  explicit SuffixDispatcher(const Problem& p)
+      : pos(p.n),
+        p_(p),
+        free_((p.n + 1) * p.m),
+        mk_(p.n + 1),
+        x_(p.n + 1),
+        ht_(p.n + 1),
+        start_(p.n),
+        finish_(p.n),
+        cur_free_(p.m) {}
+
+  // Takes `e` as the current encoding (pos updated); call EvalFrom(0) to dispatch it.
+  void Load(const Encoding& e) {
+    enc = e;
+    for (int k = 0; k < p_.n; ++k) pos[enc.order[k]] = k;
+  }
+
+  // Re-dispatches positions k.. of enc (positions before k must be unchanged since the
+  // last evaluation); sets violation and makespan.
+  void EvalFrom(int k) {
+    const int m = p_.m;
+    if (k == 0) {
+      double mk = p_.now;
+      for (int a = 0; a < m; ++a) {
+        free_[a] = p_.agent_free[a];
+        mk = std::max(mk, free_[a]);
+      }
+      mk_[0] = mk;
+      ExcessTrack x{p_.ws.excess, 0};
+      double t = p_.now;
+      if (p_.human >= 0 && p_.human_busy_energy_until > t) {
+        x.Segment(p_.human_running_energy, p_.human_busy_energy_until - t, p_.wp);
+        t = p_.human_busy_energy_until;
+      }
+      x_[0] = x;
+      ht_[0] = t;
+    }
+    std::vector<double>& free = cur_free_;
+    for (int a = 0; a < m; ++a) free[a] = free_[k * m + a];
+    double mk = mk_[k];
+    ExcessTrack x = x_[k];
+    double t = ht_[k];
+    for (int q = k; q < p_.n; ++q) {
+      const int i = enc.order[q];
+      const int a = enc.assign[i];
+      double st = std::max(free[a], p_.ready[i]);
+      for (int pr : p_.preds[i]) st = std::max(st, finish_[pr]);
+      start_[i] = st;
+      finish_[i] = st + p_.dur[i][a];
+      free[a] = finish_[i];
+      mk = std::max(mk, finish_[i]);
+      if (a == p_.human) {
+        x.Segment(p_.wp.rest_energy, st - t, p_.wp);
+        x.Segment(p_.energy[i], finish_[i] - st, p_.wp);
+        t = finish_[i];
+      }
+      for (int b = 0; b < m; ++b) free_[(q + 1) * m + b] = free[b];
+      mk_[q + 1] = mk;
+      x_[q + 1] = x;
+      ht_[q + 1] = t;
+    }
+    makespan = mk;
+    violation = 0;
+    if (p_.human >= 0) {
+      x.Tail(p_.wp);
+      violation = x.viol;
+    }
+  }
+
+  Encoding enc;
+  std::vector<int> pos;  // position of each task in enc.order
+  double violation = 0, makespan = 0;
+
+ private:
+  const Problem& p_;
+  std::vector<double> free_;  // [(position) * m + agent]: free times before that position
+  std::vector<double> mk_;
+  std::vector<ExcessTrack> x_;
+  std::vector<double> ht_;  // the worker's timeline end before that position
+  std::vector<double> start_, finish_;
+  std::vector<double> cur_free_;
+};
+
+}  // namespace
+
 Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b, uint64_t seed) {
   if (p.n == 0) return start;
   Rng rng(seed ^ 0xA5A5A5A55A5A5A5Aull);
@@ -297,10 +395,16 @@ Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b
     for (double d : p.dur[i]) c += d >= 0;
     if (c >= 2) flexible.push_back(i);
   }
-  Encoding best = start, cur = start;
-  Schedule best_s = Dispatch(p, best.order, best.assign), cur_s = best_s;
+  SuffixDispatcher cur(p);
+  cur.Load(start);
+  cur.EvalFrom(0);
+  Encoding best = start;
+  double best_v = cur.violation, best_mk = cur.makespan;
+  double cur_v = best_v, cur_mk = best_mk;
   int since = 0;
-  std::vector<int> pos(p.n);
+  std::vector<int>& order = cur.enc.order;
+  std::vector<int>& assign = cur.enc.assign;
+  std::vector<int>& pos = cur.pos;
   auto capable_other = [&](int i, int not_a) {
     // A random capable agent other than not_a, or -1.
     int cnt = 0;
@@ -311,62 +415,110 @@ Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b
       if (a != not_a && p.dur[i][a] >= 0 && k-- == 0) return a;
     return -1;
   };
-  for (int it = 0; it < b.iterations; ++it) {
-    Encoding cand = cur;
-    const uint32_t move = rng.Below(4);
-    bool changed = false;
-    if (move == 0 && !flexible.empty()) {  // flip
-      int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
-      int a = capable_other(i, cand.assign[i]);
-      if (a >= 0) cand.assign[i] = a, changed = true;
-    } else if (move == 1 && flexible.size() >= 2) {  // swap agents of two tasks
-      int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
-      int j = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
-      int ai = cand.assign[i], aj = cand.assign[j];
-      if (i != j && ai != aj && p.dur[i][aj] >= 0 && p.dur[j][ai] >= 0) {
-        std::swap(cand.assign[i], cand.assign[j]);
-        changed = true;
-      }
-    } else if (p.n >= 2) {  // shift one task within its precedence window (move 3: and flip it)
-      for (int k = 0; k < p.n; ++k) pos[cand.order[k]] = k;
-      int i = cand.order[rng.Below(static_cast<uint32_t>(p.n))];
-      if (move == 3 && !flexible.empty()) {
-        i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
-        int a = capable_other(i, cand.assign[i]);
-        if (a >= 0) cand.assign[i] = a, changed = true;
-      }
-      const int k = pos[i];
-      int lo = 0, hi = p.n - 1;
-      for (int q : p.preds[i]) lo = std::max(lo, pos[q] + 1);
-      for (int s : p.succs[i]) hi = std::min(hi, pos[s] - 1);
-      if (hi > lo) {
-        int to = lo + static_cast<int>(rng.Below(static_cast<uint32_t>(hi - lo + 1)));
-        if (to != k) {
-          cand.order.erase(cand.order.begin() + k);
-          cand.order.insert(cand.order.begin() + to, i);
-          changed = true;
+  // Moves one task from position `from` to position `to` (the rest keep their order).
+  auto shift = [&](int from, int to) {
+    if (from < to)
+      std::rotate(order.begin() + from, order.begin() + from + 1, order.begin() + to + 1);
+    else
+      std::rotate(order.begin() + to, order.begin() + from, order.begin() + from + 1);
+    for (int q = std::min(from, to); q <= std::max(from, to); ++q) pos[order[q]] = q;
+  };
+  // Pass 0: lexicographic (violation, makespan), equal moves accepted (plateaus are
+  // walked). Pass 1, only when the best plan of pass 0 still goes above the limit: the same
+  // budget again from `start`, now accepting while the plan goes above the limit every move
+  // that does not raise the violation, whatever it does to the makespan, so the search
+  // walks the plateaus of equal violation towards a feasible plan (pass 0 spends them
+  // minimising the makespan of an infeasible one). The best of both is returned.
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      if (!(best_v > 0)) break;
+      cur.Load(start);
+      cur.EvalFrom(0);
+      cur_v = cur.violation;
+      cur_mk = cur.makespan;
+      since = 0;
+    }
+    const bool walk_violation = pass == 1;
+    for (int it = 0; it < b.iterations; ++it) {
+      // The move is applied in place and undone when rejected; the random draws are those
+      // of a move on a copy of the current encoding.
+      const uint32_t move = rng.Below(4);
+      int first = p.n;  // first changed position
+      int undo_task[2] = {-1, -1}, undo_agent[2] = {0, 0};
+      int moved_from = -1, moved_to = -1;
+      if (move == 0 && !flexible.empty()) {  // flip
+        int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+        int a = capable_other(i, assign[i]);
+        if (a >= 0) {
+          undo_task[0] = i, undo_agent[0] = assign[i];
+          assign[i] = a;
+          first = pos[i];
+        }
+      } else if (move == 1 && flexible.size() >= 2) {  // swap agents of two tasks
+        int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+        int j = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+        int ai = assign[i], aj = assign[j];
+        if (i != j && ai != aj && p.dur[i][aj] >= 0 && p.dur[j][ai] >= 0) {
+          undo_task[0] = i, undo_agent[0] = ai;
+          undo_task[1] = j, undo_agent[1] = aj;
+          std::swap(assign[i], assign[j]);
+          first = std::min(pos[i], pos[j]);
+        }
+      } else if (p.n >= 2) {  // shift one task within its precedence window (move 3: and flip it)
+        int i = order[rng.Below(static_cast<uint32_t>(p.n))];
+        if (move == 3 && !flexible.empty()) {
+          i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+          int a = capable_other(i, assign[i]);
+          if (a >= 0) {
+            undo_task[0] = i, undo_agent[0] = assign[i];
+            assign[i] = a;
+            first = pos[i];
+          }
+        }
+        const int k = pos[i];
+        int lo = 0, hi = p.n - 1;
+        for (int q : p.preds[i]) lo = std::max(lo, pos[q] + 1);
+        for (int s : p.succs[i]) hi = std::min(hi, pos[s] - 1);
+        if (hi > lo) {
+          int to = lo + static_cast<int>(rng.Below(static_cast<uint32_t>(hi - lo + 1)));
+          if (to != k) {
+            shift(k, to);
+            moved_from = k, moved_to = to;
+            first = std::min(first, std::min(k, to));
+          }
         }
       }
-    }
-    if (!changed) continue;
-    Schedule s = Dispatch(p, cand.order, cand.assign);
-    if (!cur_s.Better(s)) {  // accept equal or better: plateaus are walked
-      cur = std::move(cand);
-      cur_s = s;
-    }
-    if (cur_s.Better(best_s)) {
-      best = cur;
-      best_s = cur_s;
-      since = 0;
-    } else if (++since >= b.kick_after && !flexible.empty()) {
-      cur = best;
-      for (int k = 0; k < b.kick_size; ++k) {
-        int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
-        int a = capable_other(i, cur.assign[i]);
-        if (a >= 0) cur.assign[i] = a;
+      if (first == p.n) continue;  // nothing changed
+      cur.EvalFrom(first);
+      const bool violation_not_worse =
+          walk_violation && cur_v > 0 && !ScoreBetter(cur_v, 0, cur.violation, 0);
+      if (!ScoreBetter(cur_v, cur_mk, cur.violation, cur.makespan) || violation_not_worse) {
+        // accept equal or better: plateaus are walked
+        cur_v = cur.violation;
+        cur_mk = cur.makespan;
+      } else {
+        if (moved_from >= 0) shift(moved_to, moved_from);
+        for (int u = 1; u >= 0; --u)
+          if (undo_task[u] >= 0) assign[undo_task[u]] = undo_agent[u];
+        cur.EvalFrom(first);
       }
-      cur_s = Dispatch(p, cur.order, cur.assign);
-      since = 0;
+      if (ScoreBetter(cur_v, cur_mk, best_v, best_mk)) {
+        best = cur.enc;
+        best_v = cur_v;
+        best_mk = cur_mk;
+        since = 0;
+      } else if (++since >= b.kick_after && !flexible.empty()) {
+        cur.Load(best);
+        for (int k = 0; k < b.kick_size; ++k) {
+          int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+          int a = capable_other(i, assign[i]);
+          if (a >= 0) assign[i] = a;
+        }
+        cur.EvalFrom(0);
+        cur_v = cur.violation;
+        cur_mk = cur.makespan;
+        since = 0;
+      }
     }
   }
   return best;

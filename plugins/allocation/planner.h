@@ -63,7 +63,9 @@ struct Encoding {
 // Earliest-finish list scheduling by longest remaining path.
 Encoding ListSchedule(const Problem& p);
 
-// Local search from `start` (and from the list schedule); returns the best encoding.
+// Local search from `start`; returns the best encoding, never worse than `start`.
+// b.iterations moves per pass; a second pass of b.iterations, from `start` again, only
+// when the first pass ends above the workload limit (docs/allocation.md, "Planned").
 Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b, uint64_t seed);
 
 // The greedy rule as a dispatcher over the same problem (used for the "planned is never

@@ -41,6 +41,10 @@ struct Args {
   bool quick = false;
   std::string filter, json_out, instances_dir;
   double exact_limit_s = 10;
+  // Node budget per exact solve: what normally stops an unproven search first, so the
+  // reference is the same on any machine; 16M nodes are 2-5 s here, the longest proofs we
+  // measured took 9.3M nodes (docs/performance.md). The wall limit stays as the cap.
+  int64_t exact_nodes = 16'000'000;
   int seeds = 10;  // per (family, size) in study A
 };
 
@@ -61,10 +65,21 @@ struct Row {
   double lb = 0;
   bool exact_run = false, exact_opt = false, exact_feasible = false;
   double exact = 0, exact_bound = 0, exact_s = 0;
+  int64_t exact_nodes = 0;
   std::map<std::string, PolicyRow> pol;
 };
 
+// Where the benchmark's wall time goes (printed at the end).
+struct Phases {
+  std::map<std::string, double> sim_s;  // per policy: the simulated runs
+  double retime_s = 0;                  // re-running the first decisions for their time
+  double exact_s = 0;
+  int exact_runs = 0, exact_node_stops = 0, exact_wall_stops = 0;
+};
+Phases g_phases;
+
 PolicyRow RunPolicy(const Instance& inst, Policy p, int iterations) {
+  const auto t_sim = Clock::now();
   SimOptions o;
   o.policy = p;
   o.record = true;
@@ -87,6 +102,8 @@ PolicyRow RunPolicy(const Instance& inst, Policy p, int iterations) {
   out.x_peak = r->final_workload.peak_excess;
   out.violation = r->excess_violation;
   out.decisions = r->decisions;
+  const auto t_retime = Clock::now();
+  g_phases.sim_s[PolicyName(p)] += Seconds(t_sim, t_retime);
   // Time per decision: re-run the first recorded requests (JSON in, JSON out, as the
   // plugin) and check they replay identically. The first has every task remaining.
   double total = 0;
@@ -103,17 +120,26 @@ PolicyRow RunPolicy(const Instance& inst, Policy p, int iterations) {
     if (i == 0) out.first_decision_ms = 1e3 * Seconds(t0, t1);
   }
   out.mean_decision_ms = timed ? 1e3 * total / static_cast<double>(timed) : 0;
+  g_phases.retime_s += Seconds(t_retime, Clock::now());
   return out;
 }
+
+int64_t g_exact_nodes = 0;  // Args::exact_nodes
 
 void Exact(Row& row, const Instance& inst, double limit_s, bool constrained, double ub) {
   ExactOptions eo;
   eo.time_limit_s = limit_s;
+  eo.node_limit = g_exact_nodes;
   eo.workload_constraint = constrained;
   eo.initial_upper_bound = ub;
   auto t0 = Clock::now();
   ExactResult ex = SolveExact(ProblemFromInstance(inst), eo);
   row.exact_s = Seconds(t0, Clock::now());
+  row.exact_nodes = ex.nodes;
+  g_phases.exact_s += row.exact_s;
+  ++g_phases.exact_runs;
+  if (!ex.optimal)
+    ++(ex.nodes >= eo.node_limit ? g_phases.exact_node_stops : g_phases.exact_wall_stops);
   row.exact_run = true;
   row.exact_opt = ex.optimal;
   row.exact_feasible = ex.feasible;
@@ -172,15 +198,18 @@ int main(int argc, char** argv) {
       a.instances_dir = argv[++i];
     else if (s == "--exact-limit" && i + 1 < argc)
       a.exact_limit_s = std::atof(argv[++i]);
+    else if (s == "--exact-nodes" && i + 1 < argc)
+      a.exact_nodes = std::max<int64_t>(1, std::atoll(argv[++i]));
     else if (s == "--seeds" && i + 1 < argc)
       a.seeds = std::max(1, std::atoi(argv[++i]));
     else {
       std::fprintf(stderr,
                    "usage: alloc_bench [--quick] [--filter SUBSTR] [--json FILE] "
-                   "[--instances DIR] [--exact-limit S] [--seeds N]\n");
+                   "[--instances DIR] [--exact-limit S] [--exact-nodes N] [--seeds N]\n");
       return 2;
     }
   }
+  g_exact_nodes = a.exact_nodes;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const auto t_all = Clock::now();
   const std::clock_t cpu0 = std::clock();
@@ -411,11 +440,9 @@ int main(int argc, char** argv) {
       nlohmann::json j = {
           {"family", r.family}, {"name", r.name}, {"tasks", r.n}, {"lower_bound", r.lb}};
       if (r.exact_run)
-        j["exact"] = {{"optimal", r.exact_opt},
-                      {"feasible", r.exact_feasible},
-                      {"makespan", r.exact},
-                      {"bound", r.exact_bound},
-                      {"seconds", r.exact_s}};
+        j["exact"] = {{"optimal", r.exact_opt}, {"feasible", r.exact_feasible},
+                      {"makespan", r.exact},    {"bound", r.exact_bound},
+                      {"seconds", r.exact_s},   {"nodes", r.exact_nodes}};
       for (const auto& [p, v] : r.pol)
         j["policies"][p] = {{"makespan", v.makespan},
                             {"idle_human", v.idle_h},
@@ -434,6 +461,16 @@ int main(int argc, char** argv) {
     }
     std::ofstream(a.json_out) << out.dump(1) << "\n";
   }
+  std::printf(
+      "\n# Where the time went (wall s)\n| simulated runs: sequential | greedy | planned |"
+      " decision re-timing | exact solves | exact runs | stopped by node budget |"
+      " stopped by wall limit |\n|---|---|---|---|---|---|---|---|\n");
+  std::printf("| %.1f | %.1f | %.1f | %.1f | %.1f | %d | %d | %d |\n", g_phases.sim_s["sequential"],
+              g_phases.sim_s["greedy"], g_phases.sim_s["planned"], g_phases.retime_s,
+              g_phases.exact_s, g_phases.exact_runs, g_phases.exact_node_stops,
+              g_phases.exact_wall_stops);
+  std::printf("exact budget per solve: %lld nodes, at most %.0f s wall\n",
+              static_cast<long long>(a.exact_nodes), a.exact_limit_s);
   std::printf("\nwhole benchmark: %.1f s wall, %.1f s CPU (goal < 600 s)\n",
               Seconds(t_all, Clock::now()),
               static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC);

@@ -42,8 +42,9 @@ struct Args {
   std::string filter, json_out, instances_dir;
   double exact_limit_s = 10;
   // Node budget per exact solve: what normally stops an unproven search first, so the
-  // reference is the same on any machine; 16M nodes are 2-5 s here, the longest proofs we
-  // measured took 9.3M nodes (docs/performance.md). The wall limit stays as the cap.
+  // reference is the same on any machine; 16M nodes take at most 5-7 s here, and the
+  // longest proofs we measured took 9.3M nodes (docs/performance.md). The wall limit
+  // stays as the cap.
   int64_t exact_nodes = 16'000'000;
   int seeds = 10;  // per (family, size) in study A
 };

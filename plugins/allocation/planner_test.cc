@@ -8,6 +8,7 @@
 #include <functional>
 
 #include "plugins/allocation/exact.h"
+#include "plugins/allocation/rng.h"
 #include "plugins/allocation/sim.h"
 #include "plugins/allocation/test_util.h"
 
@@ -177,6 +178,130 @@ TEST(Planned, SearchIsDeterministic) {
   Encoding b = Improve(p, ListSchedule(p), PlannerBudget{}, 99);
   EXPECT_EQ(a.order, b.order);
   EXPECT_EQ(a.assign, b.assign);
+}
+
+// The first pass of Improve() written plainly: every move on a copy of the current
+// encoding, every candidate dispatched in full (the implementation before the incremental
+// dispatcher). Improve() must return exactly its encoding whenever it ends within the
+// limit, and never a worse one otherwise.
+Encoding ReferenceFirstPass(const Problem& p, const Encoding& start, const PlannerBudget& b,
+                            uint64_t seed) {
+  Rng rng(seed ^ 0xA5A5A5A55A5A5A5Aull);
+  std::vector<int> flexible;
+  for (int i = 0; i < p.n; ++i) {
+    int c = 0;
+    for (double d : p.dur[i]) c += d >= 0;
+    if (c >= 2) flexible.push_back(i);
+  }
+  Encoding best = start, cur = start;
+  Schedule best_s = Dispatch(p, best.order, best.assign), cur_s = best_s;
+  int since = 0;
+  std::vector<int> pos(p.n);
+  auto capable_other = [&](int i, int not_a) {
+    int cnt = 0;
+    for (int a = 0; a < p.m; ++a) cnt += a != not_a && p.dur[i][a] >= 0;
+    if (!cnt) return -1;
+    int k = static_cast<int>(rng.Below(static_cast<uint32_t>(cnt)));
+    for (int a = 0; a < p.m; ++a)
+      if (a != not_a && p.dur[i][a] >= 0 && k-- == 0) return a;
+    return -1;
+  };
+  for (int it = 0; it < b.iterations; ++it) {
+    Encoding cand = cur;
+    const uint32_t move = rng.Below(4);
+    bool changed = false;
+    if (move == 0 && !flexible.empty()) {
+      int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+      int a = capable_other(i, cand.assign[i]);
+      if (a >= 0) cand.assign[i] = a, changed = true;
+    } else if (move == 1 && flexible.size() >= 2) {
+      int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+      int j = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+      int ai = cand.assign[i], aj = cand.assign[j];
+      if (i != j && ai != aj && p.dur[i][aj] >= 0 && p.dur[j][ai] >= 0) {
+        std::swap(cand.assign[i], cand.assign[j]);
+        changed = true;
+      }
+    } else if (p.n >= 2) {
+      for (int k = 0; k < p.n; ++k) pos[cand.order[k]] = k;
+      int i = cand.order[rng.Below(static_cast<uint32_t>(p.n))];
+      if (move == 3 && !flexible.empty()) {
+        i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+        int a = capable_other(i, cand.assign[i]);
+        if (a >= 0) cand.assign[i] = a, changed = true;
+      }
+      const int k = pos[i];
+      int lo = 0, hi = p.n - 1;
+      for (int q : p.preds[i]) lo = std::max(lo, pos[q] + 1);
+      for (int s : p.succs[i]) hi = std::min(hi, pos[s] - 1);
+      if (hi > lo) {
+        int to = lo + static_cast<int>(rng.Below(static_cast<uint32_t>(hi - lo + 1)));
+        if (to != k) {
+          cand.order.erase(cand.order.begin() + k);
+          cand.order.insert(cand.order.begin() + to, i);
+          changed = true;
+        }
+      }
+    }
+    if (!changed) continue;
+    Schedule s = Dispatch(p, cand.order, cand.assign);
+    if (!cur_s.Better(s)) {
+      cur = std::move(cand);
+      cur_s = s;
+    }
+    if (cur_s.Better(best_s)) {
+      best = cur;
+      best_s = cur_s;
+      since = 0;
+    } else if (++since >= b.kick_after && !flexible.empty()) {
+      cur = best;
+      for (int k = 0; k < b.kick_size; ++k) {
+        int i = flexible[rng.Below(static_cast<uint32_t>(flexible.size()))];
+        int a = capable_other(i, cur.assign[i]);
+        if (a >= 0) cur.assign[i] = a;
+      }
+      cur_s = Dispatch(p, cur.order, cur.assign);
+      since = 0;
+    }
+  }
+  return best;
+}
+
+TEST(Planned, IncrementalSearchEqualsTheFullDispatchSearch) {
+  int same = 0, second_pass = 0;
+  for (int n : {10, 30, 60}) {
+    for (double density : {0.1, 0.6}) {
+      for (double limit : {1e9, 0.2}) {
+        for (uint64_t seed = 1; seed <= 3; ++seed) {
+          GeneratorParams g;
+          g.tasks = n;
+          g.density = density;
+          g.robot_incapable_share = 0.3;
+          g.seed = seed;
+          g.workload.limit = limit;
+          Instance inst = Generate(g);
+          Problem p = ProblemFromInstance(inst);
+          PlannerBudget b;
+          b.iterations = 1500;
+          const Encoding start = ListSchedule(p);
+          Encoding ref = ReferenceFirstPass(p, start, b, seed);
+          Encoding got = Improve(p, start, b, seed);
+          Schedule rs = Dispatch(p, ref.order, ref.assign);
+          Schedule gs = Dispatch(p, got.order, got.assign);
+          if (rs.violation <= 0) {
+            EXPECT_EQ(got.order, ref.order) << inst.name;
+            EXPECT_EQ(got.assign, ref.assign) << inst.name;
+            ++same;
+          } else {
+            EXPECT_TRUE(NotWorse(gs, rs)) << inst.name;
+            ++second_pass;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GE(same, 18);        // every instance without a limit, and some with one
+  EXPECT_GE(second_pass, 1);  // and the second pass was exercised
 }
 
 TEST(Dispatch, HandCase) {

@@ -84,6 +84,8 @@ struct Transcript {
   std::map<std::string, std::string> update_for;  // task -> result.agent of its update
   json last_alloc_args;    // the args of the last allocation.allocate request
   json last_alloc_result;  // and its ok result
+  std::vector<std::pair<json, json>> allocs;  // (args, ok result) of every allocate, in order
+  json alloc_section;  // the allocation plugin's config section recorded in the run_start
 };
 
 Transcript Read(const fs::path& dir) {
@@ -93,6 +95,12 @@ Transcript Read(const fs::path& dir) {
   std::string posture_task;  // the task of the human.posture input just read, if it was one
   e2e::ForEachRecord(dir, [&](const store::Record& r, const json& p) {
     if (!p.is_object()) return;
+    if (r.type == rt::kRunStart) {
+      t.alloc_section = p.value("config", json::object())
+                            .value("cell", json::object())
+                            .value("plugins", json::object())
+                            .value("hrc.allocation.hfsm", json());
+    }
     if (ClassOf(r.type) == RecordClass::kInput || r.type == rt::kStep) {
       t.lines.push_back(e2e::TranscriptLine(r, p));
     }
@@ -123,6 +131,7 @@ Transcript Read(const fs::path& dir) {
         ++t.allocate_ok;
         t.last_alloc_args = alloc_args[p.value("request", "")];
         t.last_alloc_result = p.value("result", json::object());
+        t.allocs.push_back({t.last_alloc_args, t.last_alloc_result});
         const json& u = t.last_alloc_result.value("duration_update", json());
         if (u.is_object()) {
           ++t.duration_updates[u.value("task", "")];
@@ -418,6 +427,22 @@ TEST_P(CrusherE2E, RunsToTheFinalStateWithEveryTaskDoneAndVerifies) {
   std::cout << "[ crusher ] policy " << policy << ": makespan " << t.final_vtime / 1e9
             << " s (virtual), worker " << by_human << " tasks, robot " << by_robot
             << " tasks, final state " << t.final_hash.substr(0, 12) << "\n";
+
+  // Replay re-runs each decision on its recorded request; this checks the step before
+  // it: every recorded request is what the adapter builds from the model's short args
+  // under the run's recorded config section (a pure function of the two).
+  ASSERT_TRUE(t.alloc_section.is_object()) << "no allocation section in the run_start";
+  auto run_setup = alloc::SetupFromConfig(t.alloc_section);
+  ASSERT_TRUE(run_setup.ok()) << run_setup.status().ToString();
+  ASSERT_EQ(static_cast<int>(t.allocs.size()), t.allocate_ok);
+  for (size_t i = 0; i < t.allocs.size(); ++i) {
+    auto rebuilt = alloc::BuildRequest(*run_setup, t.allocs[i].first);
+    ASSERT_TRUE(rebuilt.ok()) << "allocate result " << i << ": " << rebuilt.status().ToString();
+    ASSERT_EQ(hrc::core::FirstDifference(t.allocs[i].second["request"], alloc::ToJson(*rebuilt)),
+              "")
+        << "allocate result " << i << " of " << t.allocs.size()
+        << ": the request rebuilt from its short args differs in this field";
+  }
 
   auto rep = ReplayDir(run.data().string(), {});
   EXPECT_TRUE(rep.ok()) << rep.status().ToString();

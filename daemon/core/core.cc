@@ -89,7 +89,10 @@ class Core::Impl {
   std::mutex qmu;
   std::condition_variable qcv;
   std::deque<Item> queue;                 // guarded by qmu
-  std::map<std::string, uint64_t> counters;  // per-source counters of folded inputs; core thread
+  // Per-source counters of the current run's folded inputs, from 0 at each run start and
+  // restored from the log on resume, so a restart numbers on as an uninterrupted run
+  // would. Core thread.
+  std::map<std::string, uint64_t> counters;
   uint64_t arrivals = 0;                     // enqueue order; qmu
   bool stopping = false;                  // qmu
   std::set<RequestId> messages_in_flight;  // qmu
@@ -455,6 +458,7 @@ class Core::Impl {
     RunStart rs = MakeRunStart();
     run = rs.run;
     run_start_seq = *next_seq;
+    counters.clear();  // each run numbers its inputs from 0 (a restart resumes from the log)
     recs->emplace_back(rt::kRunStart, Encode(ToJson(rs)));
     state = model::InitialState(*model);
     StepRecord s = Fold(*model, &state, StartInput(*next_seq, rs.vtime), &scratch);
@@ -674,6 +678,9 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         auto e = InputFromJson(r.type, *p, r.seq);
         if (!e.ok()) return e.status();
         in = ToModelInput(*e, r.seq);
+        // Counters number a source's inputs within the run: continue after the log's.
+        uint64_t& next_counter = C.counters[e->source];
+        next_counter = std::max(next_counter, e->counter + 1);
         // The pause flag is the core's, not the model's: rebuilt from the log.
         if (r.type == rt::kOperatorCommand && (e->name == "pause" || e->name == "resume")) {
           C.paused = e->name == "pause";

@@ -62,6 +62,18 @@ class CrusherRun {
     }
   }
 
+  // The run's start, then the operator's start_signal (vtime 1 s and 2 s); returns the
+  // start_signal's step result.
+  const StepResult& Launch() {
+    Input start;
+    start.kind = InputKind::kStart;
+    Feed(start);
+    Input sig;
+    sig.kind = InputKind::kOperator;
+    sig.name = "start_signal";
+    return Feed(sig);
+  }
+
   const StepResult& Feed(Input in) {
     in.seq = seq_++;
     vtime_ += 1000000000;
@@ -115,13 +127,7 @@ class CrusherRun {
   }
 
   bool Run(int max_inputs) {
-    Input start;
-    start.kind = InputKind::kStart;
-    Feed(start);
-    Input sig;
-    sig.kind = InputKind::kOperator;
-    sig.name = "start_signal";
-    EXPECT_FALSE(Feed(sig).ignored);
+    EXPECT_FALSE(Launch().ignored);
     int n = 0;
     for (; n < max_inputs && !s_.finished; ++n) {
       // The worker presses "done" every third input while busy; the rest of the time the
@@ -294,13 +300,7 @@ TEST(CrusherModel, InstructionsToTheWorkerComeFromTheTasksFile) {
   auto m = Crusher();
   ASSERT_TRUE(m);
   CrusherRun run(*m, ReadTasks());
-  Input start;
-  start.kind = InputKind::kStart;
-  run.Feed(start);
-  Input sig;
-  sig.kind = InputKind::kOperator;
-  sig.name = "start_signal";
-  const StepResult& r = run.Feed(sig);
+  const StepResult& r = run.Launch();  // start (vtime 1 s), start_signal (2 s)
   ASSERT_EQ(r.requests.size(), 2u);  // one allocation request per agent
   ActionRequest human = r.requests[0].args_json.find("\"human\"") != std::string::npos
                             ? r.requests[0]
@@ -314,13 +314,7 @@ TEST(CrusherModel, DecisionForAnOutOfDateRequestIsRejected) {
   auto m = Crusher();
   ASSERT_TRUE(m);
   CrusherRun run(*m, ReadTasks());
-  Input start;
-  start.kind = InputKind::kStart;
-  run.Feed(start);
-  Input sig;
-  sig.kind = InputKind::kOperator;
-  sig.name = "start_signal";
-  StepResult r = run.Feed(sig);
+  StepResult r = run.Launch();  // start (vtime 1 s), start_signal (2 s)
   ActionRequest human = r.requests[0], robot = r.requests[1];
   if (human.args_json.find("\"human\"") == std::string::npos) std::swap(human, robot);
   // The worker gets T1 and finishes it; the robot's request (sent before) is now stale:
@@ -384,13 +378,7 @@ TEST(CrusherModel, PostureSamplesOfTheWorkersTaskAddUpItsMeasuredEnergy) {
   ASSERT_TRUE(m);
   auto tasks = ReadTasks();
   CrusherRun run(*m, tasks);
-  Input start;
-  start.kind = InputKind::kStart;
-  run.Feed(start);
-  Input sig;
-  sig.kind = InputKind::kOperator;
-  sig.name = "start_signal";
-  StepResult r = run.Feed(sig);
+  StepResult r = run.Launch();  // start (vtime 1 s), start_signal (2 s)
   ASSERT_EQ(r.requests.size(), 2u);
   ActionRequest human = r.requests[0];
   if (human.args_json.find("\"human\"") == std::string::npos) human = r.requests[1];
@@ -476,13 +464,7 @@ TEST(CrusherModel, AllocationArgsCarryWhoDidWhatAndWhen) {
   }
   ASSERT_FALSE(rt.empty());
   CrusherRun run(*m, tasks);
-  Input start;
-  start.kind = InputKind::kStart;
-  run.Feed(start);  // vtime 1 s
-  Input sig;
-  sig.kind = InputKind::kOperator;
-  sig.name = "start_signal";
-  StepResult r = run.Feed(sig);  // vtime 2 s
+  StepResult r = run.Launch();  // start (vtime 1 s), start_signal (2 s)
   ASSERT_EQ(r.requests.size(), 2u);
   ActionRequest human = r.requests[0], robot = r.requests[1];
   if (human.args_json.find("\"human\"") == std::string::npos) std::swap(human, robot);

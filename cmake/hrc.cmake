@@ -1,7 +1,7 @@
 # Shared build rules for hrcd's own targets.
 #
 # hrc_defaults(TARGET): warnings as errors, no FP contraction (the fold and the
-# allocation library must give the same bits on every machine: DESIGN.md,
+# allocation library must give the same bits on every machine: docs/architecture.md,
 # "Determinism in the build"), and the sanitizers chosen by HRC_SANITIZE.
 #
 # hrc_test(NAME SOURCES a.cc b.cc LIBS x y [TIMEOUT s] [LABELS l]): one

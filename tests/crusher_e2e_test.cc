@@ -464,7 +464,7 @@ INSTANTIATE_TEST_SUITE_P(Policies, CrusherE2E,
 
 using CrusherSeed = CrusherBase;
 
-// DESIGN.md: the log's order is a function of the seed, not of thread scheduling. Two
+// docs/architecture.md: the log's order is a function of the seed, not of thread scheduling. Two
 // allocation answers of one step at one virtual time come back from two worker threads in
 // either order; the core logs them in request order (daemon/core/core.cc, FoldReady).
 TEST_F(CrusherSeed, TheSameSeedTwiceGivesTheSameTranscript) {

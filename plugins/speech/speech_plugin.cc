@@ -2,7 +2,7 @@
 //
 // Action `speech.say {text, vtime?}`: prints one line "[t=<virtual seconds>] robot says: <text>"
 // and completes at once with the same virtual time, so speaking never moves virtual
-// time (DESIGN.md, world protocol: speech.say is answered at once). The message itself
+// time (docs/architecture.md, world protocol: speech.say is answered at once). The message itself
 // is already in the derived record; this completion is an ordinary action result.
 // A text-to-speech back end comes later.
 //

@@ -2,7 +2,7 @@
 // virtual time for tests and the table demo, and answers the cell's perception.*
 // and motion.* requests from a script (sim/script/script.h, docs/scripts.md).
 //
-// World protocol (DESIGN.md): StartAction schedules the scripted answer at
+// World protocol (docs/architecture.md): StartAction schedules the scripted answer at
 // (time the request was issued + after); Advance(t) completes / proposes what is
 // due at t; NextTime reports the earliest scheduled time. The issue time of each
 // request comes from the derived step record the core delivers before it

@@ -96,7 +96,7 @@ typedef struct hrc_request_id {
   uint32_t reserved;
 } hrc_request_id;
 
-/* A camera frame from the host's frame ring (DESIGN.md, "Large data").
+/* A camera frame from the host's frame ring (docs/architecture.md, "Large data (camera frames)").
  * RESERVED in ABI 1.0: frame_get returns HRC_E_UNSUPPORTED. The layout is fixed now
  * so that perception plugins built against 1.0 keep working when frames arrive. */
 typedef struct hrc_frame {
@@ -160,7 +160,7 @@ typedef struct hrc_host {
 typedef struct hrc_plugin hrc_plugin;
 
 /* World hooks: present (non-NULL hrc_plugin.world) iff kind is "hrc.world/1".
- * The world protocol (DESIGN.md): virtual time advances only when the core is
+ * The world protocol (docs/architecture.md): virtual time advances only when the core is
  * quiescent; then the core asks every world for next_time, takes the minimum over
  * those and its own timers, and calls advance(t). All hooks are [core-thread]; a
  * world may call propose/complete from inside them. */

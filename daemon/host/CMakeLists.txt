@@ -56,11 +56,13 @@ if(HRC_BUILD_TESTS)
   set_target_properties(abi_headers_c11 PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON
                         C_EXTENSIONS OFF)
   target_link_libraries(abi_headers_c11 PRIVATE hrc_api)
+  target_include_directories(abi_headers_c11 PRIVATE ${PROJECT_SOURCE_DIR}/api)
   add_test(NAME abi_headers_c11 COMMAND abi_headers_c11)
   set_tests_properties(abi_headers_c11 PROPERTIES TIMEOUT 30)
   foreach(std 17 20)
     hrc_test(abi_headers_cxx${std} SOURCES abi_headers_cxx_test.cc LIBS hrc_api TIMEOUT 30)
     set_target_properties(abi_headers_cxx${std} PROPERTIES CXX_STANDARD ${std}
                           CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+    target_include_directories(abi_headers_cxx${std} PRIVATE ${PROJECT_SOURCE_DIR}/api)
   endforeach()
 endif()

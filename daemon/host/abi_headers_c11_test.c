@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "hrc/plugin.h"
+#include "abi_golden_offsets.h" /* every field's offset, fixed (api/abi_golden_offsets.h) */
 
 _Static_assert(offsetof(hrc_plugin_descriptor, size) == 0, "descriptor starts with size");
 _Static_assert(offsetof(hrc_host, size) == 0, "host starts with size");

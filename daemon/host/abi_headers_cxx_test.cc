@@ -1,7 +1,7 @@
 // daemon/host/abi_headers_cxx_test.cc — hrc/plugin.h and the SDK hrc/plugin.hpp compile
 // as C++17 and C++20 (built once per standard), and the SDK's generated entry and
-// trampolines behave: descriptor fields, completions, exceptions turned into failure
-// completions, world hooks only for "hrc.world/1", JSON string escaping.
+// trampolines behave: descriptor fields, completions, exceptions turned into a logged
+// HRC_E_INTERNAL, world hooks only for "hrc.world/1", JSON string escaping.
 #include <gtest/gtest.h>
 
 #include <stdexcept>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hrc/plugin.h"
+#include "abi_golden_offsets.h"  // every field's offset, fixed (api/abi_golden_offsets.h)
 #include "hrc/plugin.hpp"
 
 namespace {
@@ -81,16 +82,19 @@ TEST(AbiHeaders, TrampolinesCompleteAndCatch) {
   ASSERT_NE(p, nullptr);
   EXPECT_EQ(p->world, nullptr);  // not a world plugin
   EXPECT_EQ(p->start_action(p, {1, 0, 0}, "sdk.echo", "{\"a\":1}", 7, HRC_VTIME_NONE), HRC_OK);
-  EXPECT_EQ(p->start_action(p, {2, 0, 0}, "sdk.throw", "{}", 2, HRC_VTIME_NONE), HRC_OK);
-  EXPECT_EQ(p->start_action(p, {3, 1, 0}, "sdk.throw_int", nullptr, 0, HRC_VTIME_NONE), HRC_OK);
-  ASSERT_EQ(g_seen.size(), 3u);
+  // An exception is an error status, not an answer: logged with its what(), no completion
+  // (the host fails the request with that line and counts it; issue 9, defect 11).
+  g_logs.clear();
+  EXPECT_EQ(p->start_action(p, {2, 0, 0}, "sdk.throw", "{}", 2, HRC_VTIME_NONE), HRC_E_INTERNAL);
+  EXPECT_EQ(p->start_action(p, {3, 1, 0}, "sdk.throw_int", nullptr, 0, HRC_VTIME_NONE),
+            HRC_E_INTERNAL);
+  ASSERT_EQ(g_seen.size(), 1u);
   EXPECT_EQ(g_seen[0].outcome, HRC_OUTCOME_OK);
   EXPECT_EQ(g_seen[0].json, "{\"a\":1}");
-  EXPECT_EQ(g_seen[1].outcome, HRC_OUTCOME_FAILURE);
-  EXPECT_EQ(g_seen[1].json, "{\"error\":\"exception: boom\"}");
-  EXPECT_EQ(g_seen[2].outcome, HRC_OUTCOME_FAILURE);
-  EXPECT_EQ(g_seen[2].id.seq, 3u);
-  EXPECT_EQ(g_seen[2].id.index, 1u);
+  ASSERT_EQ(g_logs.size(), 2u);
+  EXPECT_EQ(g_logs[0], "exception in StartAction (request 2.0, action sdk.throw): boom");
+  EXPECT_EQ(g_logs[1],
+            "exception in StartAction (request 3.1, action sdk.throw_int): non-standard exception");
   p->destroy(p);
 }
 

@@ -2,13 +2,16 @@
 //
 // Order of checks for a line: length, nesting depth (a pre-scan before nlohmann builds a
 // tree, so a hostile "[[[[..." never costs more than one pass), JSON syntax and UTF-8
-// (nlohmann rejects ill-formed UTF-8 and unpaired surrogates in strings), then the envelope
-// of each request, then the params of its method.
+// (nlohmann rejects ill-formed UTF-8 and unpaired surrogates in strings) and duplicate
+// object keys at any level (docs/protocol.md "Requests and answers": nlohmann would keep the
+// last silently, so the tree is built through a SAX handler that refuses the second one),
+// then the envelope of each request, then the params of its method.
 #include "daemon/rpc/request.h"
 
 #include <algorithm>
 #include <initializer_list>
 #include <string>
+#include <unordered_set>
 
 namespace hrc::rpc {
 namespace {
@@ -55,6 +58,112 @@ size_t NestingDepth(std::string_view s, size_t limit) {
   }
   return max_depth;
 }
+
+// Builds the tree exactly as json::parse does (nlohmann's own DOM builder, which json::parse
+// uses too), and refuses the second occurrence of a key in one object, remembering where
+// it was. Keys of the open objects live in one flat vector (a frame remembers where its
+// keys begin), searched linearly while an object is small and through a hash set once it
+// has more than kLinearKeys, so a hostile object of 100k keys stays linear.
+class DuplicateKeyRefusingSax {
+ public:
+  using Dom = nlohmann::detail::json_sax_dom_parser<json>;
+  explicit DuplicateKeyRefusingSax(json* root) : dom_(*root, /*allow_exceptions=*/true) {}
+
+  bool null() { return Value() && dom_.null(); }
+  bool boolean(bool v) { return Value() && dom_.boolean(v); }
+  bool number_integer(json::number_integer_t v) { return Value() && dom_.number_integer(v); }
+  bool number_unsigned(json::number_unsigned_t v) { return Value() && dom_.number_unsigned(v); }
+  bool number_float(json::number_float_t v, const std::string& s) {
+    return Value() && dom_.number_float(v, s);
+  }
+  bool string(std::string& v) { return Value() && dom_.string(v); }
+  bool binary(json::binary_t& v) { return Value() && dom_.binary(v); }
+  bool start_object(std::size_t n) {
+    if (!Value()) return false;
+    frames_.push_back(Frame{true, 0, keys_.size(), nullptr});
+    return dom_.start_object(n);
+  }
+  bool key(std::string& k) {
+    Frame& f = frames_.back();
+    const size_t count = keys_.size() - f.keys_begin;
+    bool seen = false;
+    if (f.big) {
+      seen = !f.big->insert(k).second;
+    } else {
+      seen = std::find(keys_.begin() + static_cast<std::ptrdiff_t>(f.keys_begin), keys_.end(), k) !=
+             keys_.end();
+      if (!seen && count + 1 > kLinearKeys) {
+        f.big = std::make_unique<std::unordered_set<std::string>>(
+            keys_.begin() + static_cast<std::ptrdiff_t>(f.keys_begin), keys_.end());
+        f.big->insert(k);
+      }
+    }
+    if (seen) {
+      duplicate_ = k;
+      where_ = Path();
+      return false;  // sax_parse stops and returns false
+    }
+    keys_.push_back(k);  // also when `big`: the path reads the current key from here
+    return dom_.key(k);
+  }
+  bool end_object() {
+    keys_.resize(frames_.back().keys_begin);
+    frames_.pop_back();
+    return dom_.end_object();
+  }
+  bool start_array(std::size_t n) {
+    if (!Value()) return false;
+    frames_.push_back(Frame{false, 0, keys_.size(), nullptr});
+    return dom_.start_array(n);
+  }
+  bool end_array() {
+    frames_.pop_back();
+    return dom_.end_array();
+  }
+  template <class Exception>
+  bool parse_error(std::size_t pos, const std::string& token, const Exception& ex) {
+    return dom_.parse_error(pos, token, ex);  // throws ex, as json::parse does
+  }
+
+  // Set when parsing stopped at a duplicate key.
+  const std::optional<std::string>& duplicate() const { return duplicate_; }
+  // Where the object holding the duplicate is, e.g. "params.args", "[1].params", "" (the
+  // top-level object).
+  const std::string& where() const { return where_; }
+
+ private:
+  static constexpr size_t kLinearKeys = 32;
+  struct Frame {
+    bool object;
+    size_t index;       // arrays: elements begun so far
+    size_t keys_begin;  // objects: first key of this object in keys_
+    std::unique_ptr<std::unordered_set<std::string>> big;
+  };
+  // Counts a new element in an enclosing array (for the path).
+  bool Value() {
+    if (!frames_.empty() && !frames_.back().object) ++frames_.back().index;
+    return true;
+  }
+  // The path of the innermost open object (the last frame).
+  std::string Path() const {
+    std::string p;
+    for (size_t i = 0; i + 1 < frames_.size(); ++i) {
+      const Frame& f = frames_[i];
+      if (f.object) {
+        if (!p.empty()) p += '.';
+        p += keys_[frames_[i + 1].keys_begin - 1];  // this object's current key
+      } else {
+        p += "[" + std::to_string(f.index - 1) + "]";
+      }
+    }
+    return p;
+  }
+  Dom dom_;
+  std::vector<Frame> frames_;
+  std::vector<std::string> keys_;
+  std::optional<std::string> duplicate_;
+  std::string where_;
+};
 
 // nlohmann's what() starts with "[json.exception.parse_error.101] "; drop that prefix.
 std::string CleanMessage(const char* what) {
@@ -326,7 +435,13 @@ ParsedMessage ParseMessage(std::string_view line, const ParseLimits& limits) {
   }
   json value;
   try {
-    value = json::parse(line.begin(), line.end());
+    DuplicateKeyRefusingSax sax(&value);
+    if (!json::sax_parse(line.begin(), line.end(), &sax) && sax.duplicate()) {
+      std::string key = DumpJson(json(*sax.duplicate())).substr(0, 200);
+      std::string where = sax.where().empty() ? "the request object" : sax.where().substr(0, 200);
+      return fail(kInvalidRequest, "duplicate key " + key + " in " + where +
+                                       "; each key may appear once per object");
+    }
   } catch (const json::exception& e) {
     return fail(kParseError, "parse error: " + CleanMessage(e.what()));
   }

@@ -181,5 +181,59 @@ TEST(RequestTest, EncodersProduceValidJsonEvenFromBadBytes) {
   EXPECT_FALSE(n.contains("id"));
 }
 
+// Issue 9, defect 4: nlohmann keeps the last of two equal keys, so this line once ran as
+// human.signal. Every nesting level refuses a duplicate, naming the key and where it is.
+TEST(RequestTest, DuplicateKeysAreRefusedAtEveryLevel) {
+  struct Case {
+    std::string line;
+    const char* key;
+    const char* where;
+  } cases[] = {
+      {R"({"jsonrpc":"2.0","id":1,"method":"daemon.status","method":"human.signal",)"
+       R"("params":{"name":"task_done"}})",
+       "\"method\"", "in the request object"},
+      {R"({"jsonrpc":"2.0","id":1,"id":2,"method":"state.get"})", "\"id\"",
+       "in the request object"},
+      {R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":"a","name":"b"}})",
+       "\"name\"", "in params"},
+      {R"({"jsonrpc":"2.0","id":1,"method":"human.signal",)"
+       R"("params":{"name":"a","args":{"leg":1,"x":[{"k":1,"k":2}]}}})",
+       "\"k\"", "in params.args.x[0]"},
+      {R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":"a","args":{"v":1,"v":1}}})",
+       "\"v\"", "in params.args"},
+  };
+  for (const Case& c : cases) {
+    Item i = One(c.line);
+    EXPECT_FALSE(i.request.has_value()) << c.line;
+    EXPECT_EQ(i.error.code, kInvalidRequest) << c.line;
+    EXPECT_NE(i.error.message.find(std::string("duplicate key ") + c.key), std::string::npos)
+        << i.error.message;
+    EXPECT_NE(i.error.message.find(c.where), std::string::npos) << i.error.message;
+  }
+  // In a batch the path starts at the member.
+  ParsedMessage b = ParseMessage(
+      R"([{"jsonrpc":"2.0","id":1,"method":"state.get"},)"
+      R"({"jsonrpc":"2.0","id":2,"method":"cell.pause","params":{"reason":"a","reason":"b"}}])",
+      Limits());
+  ASSERT_EQ(b.items.size(), 1u);
+  EXPECT_EQ(b.items[0].error.code, kInvalidRequest);
+  EXPECT_NE(b.items[0].error.message.find("in [1].params"), std::string::npos)
+      << b.items[0].error.message;
+  // Equal keys in different objects, and equal strings that are values, are fine.
+  Item ok = One(R"({"jsonrpc":"2.0","id":"name","method":"human.signal",)"
+                R"("params":{"name":"name","args":{"name":{"name":1},"a":[{"x":1},{"x":2}]}}})");
+  EXPECT_TRUE(ok.request) << ok.error.message;
+  // An object too big for the linear search: the hash set still finds the duplicate.
+  std::string big = R"({"jsonrpc":"2.0","id":1,"method":"human.signal","params":{"name":"a",)"
+                    R"("args":{)";
+  for (int k = 0; k < 200; ++k) big += "\"k" + std::to_string(k) + "\":" + std::to_string(k) + ",";
+  std::string unique = big.substr(0, big.size() - 1) + "}}}";
+  EXPECT_TRUE(One(unique).request);
+  Item dup = One(big + "\"k17\":0}}}");
+  EXPECT_EQ(dup.error.code, kInvalidRequest);
+  EXPECT_NE(dup.error.message.find("duplicate key \"k17\" in params.args"), std::string::npos)
+      << dup.error.message;
+}
+
 }  // namespace
 }  // namespace hrc::rpc

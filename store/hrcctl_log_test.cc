@@ -2,6 +2,7 @@
 // damaged log: exit codes and what they print.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -74,8 +75,36 @@ TEST(HrcctlLog, VerifyGoodAndDamagedLogs) {
   CtlRun rep = Hrcctl("log repair " + dir);
   EXPECT_EQ(rep.code, 0) << rep.out;
   EXPECT_NE(rep.out.find("cut bytes [624, "), std::string::npos) << rep.out;
-  EXPECT_NE(rep.out.find("ends at seq 10"), std::string::npos) << rep.out;
+  // The repair is recorded after the cut: an operator_repair record (0x0304) at seq 11.
+  EXPECT_NE(rep.out.find("recorded: operator_repair at seq 11"), std::string::npos) << rep.out;
+  EXPECT_NE(rep.out.find("ends at seq 11"), std::string::npos) << rep.out;
   EXPECT_EQ(Hrcctl("log verify " + dir).code, 0);
+}
+
+// Issue 9, defect 8: verify exits 1 when durable evidence shows acknowledged records are
+// missing (it exited 0 and called a truncation a torn tail "never acknowledged"); repair
+// accepts the loss, records it, and the log then verifies and opens.
+TEST(HrcctlLog, VerifyFailsOnMissingRecordsAndRepairRecordsTheCut) {
+  testing::TempDir t(/*fast=*/true);
+  std::string dir = t.path() + "/d";
+  MakeLog(dir, 50);
+  std::string seg = dir + "/wal/" + testing::SegmentFiles(dir)[0];
+  ASSERT_EQ(::truncate(seg.c_str(), 64 + 30 * 56 + 20), 0);  // inside record 31
+  CtlRun bad = Hrcctl("log verify " + dir);
+  EXPECT_EQ(bad.code, 1) << bad.out;
+  EXPECT_NE(bad.out.find("CORRUPT: " + seg + " offset 1744"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.out.find("truncated"), std::string::npos) << bad.out;
+  EXPECT_EQ(bad.out.find("were never acknowledged\nok"), std::string::npos) << bad.out;
+  CtlRun rep = Hrcctl("log repair " + dir);
+  EXPECT_EQ(rep.code, 0) << rep.out;
+  EXPECT_NE(rep.out.find("extended from"), std::string::npos) << rep.out;
+  EXPECT_NE(rep.out.find("recorded: operator_repair at seq 31"), std::string::npos) << rep.out;
+  EXPECT_EQ(Hrcctl("log verify " + dir).code, 0);
+  CtlRun dump = Hrcctl("log dump --json --canonical --from 31 " + dir);
+  EXPECT_EQ(dump.code, 0) << dump.out;
+  EXPECT_NE(dump.out.find("\"tool\":\"hrcctl log repair\""), std::string::npos) << dump.out;
+  EXPECT_NE(dump.out.find("\"type\":772"), std::string::npos) << dump.out;
+  EXPECT_EQ(Hrcctl("log repair " + dir).out.find("nothing to repair") == std::string::npos, false);
 }
 
 TEST(HrcctlLog, CanonicalDumpsOfTheSameInputsAreEqual) {

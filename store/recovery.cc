@@ -5,12 +5,14 @@
 #include <span>
 
 #include "store/crc32c.h"
+#include "store/snapshot.h"
 
 namespace hrc::store {
 namespace {
 
 bool EndsWith(const std::string& s, std::string_view suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 Result<std::vector<std::pair<uint64_t, std::string>>> ListSegments(FileSystem* fs,
@@ -34,7 +36,41 @@ struct Walk {
   bool torn = false;
   std::string torn_name, torn_contents;
   uint64_t torn_from = 0, torn_to = 0;
+  std::string last_name;  // the newest segment file listed ("" if none)
 };
+
+// Durable evidence of how far the log reached, read BEFORE the segments are listed (so a
+// daemon rolling or snapshotting meanwhile can only make it older than what the walk
+// sees, never newer): wal/NEWEST and the snapshot files' seqs.
+struct Evidence {
+  std::optional<NewestSegment> newest;
+  std::vector<std::pair<uint64_t, std::string>> snaps;  // (seq, name), ascending
+};
+
+std::optional<uint64_t> SnapSeq(const std::string& n) {
+  if (n.size() != 34 || n.compare(29, 5, ".snap") != 0 || n[20] != '-') return std::nullopt;
+  uint64_t v = 0;
+  for (size_t i = 0; i < 20; ++i) {
+    if (n[i] < '0' || n[i] > '9') return std::nullopt;
+    v = v * 10 + static_cast<uint64_t>(n[i] - '0');
+  }
+  return v;
+}
+
+Result<Evidence> GatherEvidence(FileSystem* fs, const std::string& dir) {
+  Evidence e;
+  auto n = ReadNewestSegment(fs, dir + "/wal");
+  if (!n.ok() && n.status().code() != Code::kNotFound) return n.status();
+  if (n.ok()) e.newest = *n;
+  auto names = fs->List(dir + "/snap");
+  if (names.ok()) {
+    for (const auto& name : *names) {
+      if (auto seq = SnapSeq(name)) e.snaps.emplace_back(*seq, name);
+    }
+  }
+  std::sort(e.snaps.begin(), e.snaps.end());
+  return e;
+}
 
 Result<Walk> WalkSegments(FileSystem* fs, const std::string& dir, uint32_t max_payload, bool all,
                           const RecordFn& on_record) {
@@ -48,6 +84,7 @@ Result<Walk> WalkSegments(FileSystem* fs, const std::string& dir, uint32_t max_p
   bool have_id = false;
   bool prefix_broken = false;
   ReadBuffer contents;  // one buffer for every segment
+  if (!segs->empty()) w.last_name = segs->back().second;
   for (size_t i = 0; i < segs->size(); ++i) {
     const auto& [name_seq, name] = (*segs)[i];
     std::string rel = "wal/" + name;
@@ -75,8 +112,8 @@ Result<Walk> WalkSegments(FileSystem* fs, const std::string& dir, uint32_t max_p
                       " (a segment of another log)");
       header_ok = false;
     } else if (h.first_seq != name_seq) {
-      problem(32, "expected first seq " + std::to_string(name_seq) + " (from the file name), found " +
-                      std::to_string(h.first_seq));
+      problem(32, "expected first seq " + std::to_string(name_seq) +
+                      " (from the file name), found " + std::to_string(h.first_seq));
       header_ok = false;
     } else if (h.first_seq != expect_seq) {
       problem(32, "expected first seq " + std::to_string(expect_seq) +
@@ -110,6 +147,7 @@ Result<Walk> WalkSegments(FileSystem* fs, const std::string& dir, uint32_t max_p
       w.problems.push_back({rel, s.damage_offset, what, !s.corrupt});
       if (s.corrupt && !all) return w;
     }
+
     if (!prefix_broken) {
       w.log.last_seq = s.last_seq;
       w.log.last_chain = s.last_chain;
@@ -119,8 +157,75 @@ Result<Walk> WalkSegments(FileSystem* fs, const std::string& dir, uint32_t max_p
     w.log.tail_capacity = b.size();
     expect_seq = s.last_seq + 1;
     expect_chain = s.last_chain;
+    if (h.capacity != 0 && b.size() < h.capacity) {
+      // Preallocated segments never shrink in the crash model (a crash tears bytes inside
+      // the file, never its size): a shorter file was truncated and lost what followed.
+      problem(s.end, "the file is " + std::to_string(b.size()) +
+                         " bytes, but its header records that it was preallocated to " +
+                         std::to_string(h.capacity) +
+                         " bytes and segments never shrink: it was truncated (a damaged copy, "
+                         "a restore, an rsync?) and the records after seq " +
+                         std::to_string(s.last_seq) + " (from offset " + std::to_string(s.end) +
+                         ") may be missing; restore the file, or `hrcctl log repair` to cut "
+                         "the log after seq " +
+                         std::to_string(s.last_seq));
+      if (!all) return w;
+      prefix_broken = true;
+    }
   }
   return w;
+}
+
+// Adds a problem for each piece of durable evidence that the log once reached further
+// than the walk found (docs/log-format.md, "Recovery", step 5).
+void CheckEvidence(FileSystem* fs, const std::string& dir, const Evidence& e, Walk* w) {
+  const std::string newest_rel = std::string("wal/") + kNewestFile;
+  uint64_t listed_newest = 0;
+  if (!w->last_name.empty()) listed_newest = ParseSegmentName(w->last_name).value_or(0);
+  if (e.newest) {
+    if (!w->log.fresh && e.newest->log_id != w->log.log_id) {
+      w->problems.push_back({newest_rel, 0,
+                             "it names log " + e.newest->log_id.Hex() + ", but the segments " +
+                                 "belong to log " + w->log.log_id.Hex() +
+                                 " (a file from another data directory?)",
+                             false});
+    } else if (listed_newest < e.newest->first_seq) {
+      std::string found = w->last_name.empty()
+                              ? std::string("wal/ holds no segment at all")
+                              : "the newest segment present is wal/" + w->last_name +
+                                    ", which ends at seq " + std::to_string(w->log.last_seq);
+      w->problems.push_back(
+          {"wal/" + SegmentName(e.newest->first_seq), 0,
+           "missing: " + newest_rel + " records that this segment (first seq " +
+               std::to_string(e.newest->first_seq) + ") was created as the log's newest, but " +
+               found + ": the records from seq " + std::to_string(w->log.last_seq + 1) +
+               " on are missing; restore the segment file(s), or `hrcctl log repair` to "
+               "accept the log as it ends now",
+           false});
+    }
+  }
+  for (auto it = e.snaps.rbegin(); it != e.snaps.rend(); ++it) {
+    if (it->first <= w->log.last_seq) break;
+    auto bytes = ReadWholeFile(fs, dir + "/snap/" + it->second);
+    if (!bytes.ok()) continue;
+    Snapshot snap;
+    LogId id;
+    if (!DecodeSnapshot(*bytes, "snap/" + it->second, &snap, &id).ok()) continue;
+    if (w->log.fresh || id != w->log.log_id) continue;
+    std::string end = w->last_name.empty() ? std::string("wal/ is empty")
+                                           : "wal/" + w->last_name + " ends at offset " +
+                                                 std::to_string(w->log.tail_offset);
+    w->problems.push_back(
+        {"snap/" + it->second, 0,
+         "a snapshot of this log at seq " + std::to_string(snap.seq) +
+             " exists (one is written only once its seq is durable), but the log ends at seq " +
+             std::to_string(w->log.last_seq) + " (" + end + "): records " +
+             std::to_string(w->log.last_seq + 1) + ".." + std::to_string(snap.seq) +
+             " are missing; restore the segment file(s), or `hrcctl log repair` to cut the "
+             "log there (the snapshot is moved aside)",
+         false});
+    break;  // the newest one is evidence enough
+  }
 }
 
 }  // namespace
@@ -159,8 +264,11 @@ Result<RecoveredLog> Recover(FileSystem* fs, const std::string& dir, uint32_t ma
       if (any) HRC_RETURN_IF_ERROR(fs->SyncDir(d));
     }
   }
+  auto ev = GatherEvidence(fs, dir);
+  if (!ev.ok()) return ev.status().Prefixed("recovering " + dir);
   auto w = WalkSegments(fs, dir, max_payload, false, nullptr);
   if (!w.ok()) return w.status().Prefixed("recovering " + dir);
+  CheckEvidence(fs, dir, *ev, &*w);
   for (const auto& p : w->problems) {
     if (!p.torn_tail) {
       return DataLoss(dir + "/" + p.file + " offset " + std::to_string(p.offset) + ": " + p.what +
@@ -170,15 +278,15 @@ Result<RecoveredLog> Recover(FileSystem* fs, const std::string& dir, uint32_t ma
     }
   }
   RecoveredLog log = std::move(w->log);
+  if (ev->newest) log.newest_recorded = ev->newest->first_seq;
   log.report.removed_temp = std::move(removed);
   if (w->torn) {
     log.report.cut = "wal/" + w->torn_name + ": " + w->problems.back().what;
     if (!read_only) {
-      auto broken =
-          CutSegment(fs, wal, w->torn_name, w->torn_contents, w->torn_from, w->torn_to);
+      auto broken = CutSegment(fs, wal, w->torn_name, w->torn_contents, w->torn_from, w->torn_to);
       if (!broken.ok()) return broken.status().Prefixed("cutting the torn tail");
-      log.report.cut += "; cut " + std::to_string(w->torn_to - w->torn_from) +
-                        " bytes, kept as wal/" + *broken;
+      log.report.cut +=
+          "; cut " + std::to_string(w->torn_to - w->torn_from) + " bytes, kept as wal/" + *broken;
     }
   }
   log.report.segments = static_cast<uint32_t>(log.segments.size());
@@ -197,15 +305,31 @@ bool VerifyReport::ok() const {
 Result<VerifyReport> Verify(const std::string& dir, FileSystem* fs) {
   if (fs == nullptr) fs = FileSystem::Posix();
   VerifyReport r;
+  auto ev = GatherEvidence(fs, dir);
+  if (!ev.ok()) {
+    // An unparsable wal/NEWEST is a problem to report, not an I/O failure.
+    if (ev.status().code() != Code::kDataLoss) return ev.status();
+    r.problems.push_back({std::string("wal/") + kNewestFile, 0, ev.status().message(), false});
+    ev = Evidence{};
+  }
   auto w = WalkSegments(fs, dir, UINT32_MAX, true,
                         [&](const RecordHeader&, std::string_view, uint64_t) { ++r.records; });
   if (!w.ok()) return w.status();
+  std::vector<Problem> early = std::move(r.problems);
+  CheckEvidence(fs, dir, *ev, &*w);
+  w->problems.insert(w->problems.end(), early.begin(), early.end());
   r.log_id = w->log.log_id;
   r.last_seq = w->log.last_seq;
   r.first_seq = r.records > 0 ? 1 : 0;
   r.problems = std::move(w->problems);
   return r;
 }
+
+namespace {
+Status CutAtFirstProblem(FileSystem* fs, const std::string& wal, const Walk& walk,
+                         std::vector<std::string>* out);
+Status AcceptTheEnd(FileSystem* fs, const std::string& dir, std::vector<std::string>* cuts);
+}  // namespace
 
 Result<std::vector<std::string>> Repair(const std::string& dir, FileSystem* fs) {
   if (fs == nullptr) fs = FileSystem::Posix();
@@ -215,7 +339,16 @@ Result<std::vector<std::string>> Repair(const std::string& dir, FileSystem* fs) 
   auto w = WalkSegments(fs, dir, UINT32_MAX, false, nullptr);
   if (!w.ok()) return w.status();
   std::vector<std::string> cuts;
-  if (w->problems.empty()) return cuts;
+  if (!w->problems.empty()) HRC_RETURN_IF_ERROR(CutAtFirstProblem(fs, wal, *w, &cuts));
+  HRC_RETURN_IF_ERROR(AcceptTheEnd(fs, dir, &cuts));
+  return cuts;
+}
+
+namespace {
+Status CutAtFirstProblem(FileSystem* fs, const std::string& wal, const Walk& walk,
+                         std::vector<std::string>* out) {
+  const Walk* w = &walk;
+  std::vector<std::string>& cuts = *out;
   const Problem& p = w->problems.front();
   std::string first_name = p.file.substr(4);  // strip "wal/"
   auto segs = ListSegments(fs, wal);
@@ -228,8 +361,9 @@ Result<std::vector<std::string>> Repair(const std::string& dir, FileSystem* fs) 
       uint64_t from = p.offset < kSegmentHeaderSize ? 0 : p.offset;
       if (from == 0) {
         HRC_RETURN_IF_ERROR(fs->Rename(wal + "/" + name, wal + "/" + name + ".broken"));
-        cuts.push_back("wal/" + name + ": moved whole segment (" + std::to_string(contents->size()) +
-                       " bytes) to wal/" + name + ".broken: " + p.what);
+        cuts.push_back("wal/" + name + ": moved whole segment (" +
+                       std::to_string(contents->size()) + " bytes) to wal/" + name +
+                       ".broken: " + p.what);
       } else {
         uint64_t to = contents->size();
         while (to > from && (*contents)[to - 1] == 0) --to;
@@ -251,9 +385,73 @@ Result<std::vector<std::string>> Repair(const std::string& dir, FileSystem* fs) 
                      ".broken: it follows the cut");
     }
   }
-  HRC_RETURN_IF_ERROR(fs->SyncDir(wal));
-  return cuts;
+  return fs->SyncDir(wal);
 }
+
+// After the cut the segments hold a valid prefix; the operator has accepted that what the
+// durable evidence says lay beyond it is gone: the last segment gets its preallocated size
+// back, wal/NEWEST names the newest segment left, and snapshots beyond the end are moved
+// aside (a stale one must never be taken for the state at its seq once the log grows past it).
+Status AcceptTheEnd(FileSystem* fs, const std::string& dir, std::vector<std::string>* cuts) {
+  std::string wal = dir + "/wal", snap = dir + "/snap";
+  auto w = WalkSegments(fs, dir, UINT32_MAX, false, nullptr);
+  if (!w.ok()) return w.status();
+  const std::string newest_rel = std::string("wal/") + kNewestFile;
+  auto recorded = ReadNewestSegment(fs, wal);
+  if (w->last_name.empty()) {
+    if (!recorded.ok() || recorded->has_value()) {
+      HRC_RETURN_IF_ERROR(fs->Rename(wal + "/" + kNewestFile, wal + "/" + kNewestFile + ".broken"));
+      cuts->push_back(newest_rel + ": moved to " + newest_rel +
+                      ".broken: no segment is left, the next open starts a new log");
+    }
+  } else {
+    auto f = fs->Open(wal + "/" + w->last_name, OpenMode::kReadWrite);
+    if (!f.ok()) return f.status();
+    uint8_t hdr[kSegmentHeaderSize];
+    auto got = (*f)->PRead(0, hdr, sizeof hdr);
+    if (!got.ok()) return got.status();
+    SegmentHeader h;
+    auto size = (*f)->Size();
+    if (!size.ok()) return size.status();
+    if (DecodeSegmentHeader({hdr, *got}, w->last_name, &h).ok() && h.capacity > *size) {
+      HRC_RETURN_IF_ERROR((*f)->Allocate(h.capacity));
+      HRC_RETURN_IF_ERROR((*f)->Sync());
+      cuts->push_back("wal/" + w->last_name + ": extended from " + std::to_string(*size) +
+                      " to its preallocated " + std::to_string(h.capacity) +
+                      " bytes (zeros; the log ends at seq " + std::to_string(w->log.last_seq) +
+                      ")");
+    }
+    uint64_t newest = ParseSegmentName(w->last_name).value_or(0);
+    bool same = recorded.ok() && recorded->has_value() && (*recorded)->first_seq == newest &&
+                (*recorded)->log_id == w->log.log_id;
+    if (!same) {
+      HRC_RETURN_IF_ERROR(WriteNewestSegment(fs, wal, {w->log.log_id, newest}));
+      if (!recorded.ok() || recorded->has_value()) {
+        cuts->push_back(newest_rel + ": " +
+                        (recorded.ok() ? "named segment " + SegmentName((*recorded)->first_seq)
+                                       : std::string("did not parse")) +
+                        "; now names wal/" + w->last_name + ", the newest left");
+      }
+    }
+  }
+  auto names = fs->List(snap);
+  if (names.ok()) {
+    bool moved = false;
+    for (const auto& n : *names) {
+      auto seq = SnapSeq(n);
+      if (!seq || *seq <= w->log.last_seq) continue;
+      HRC_RETURN_IF_ERROR(fs->Rename(snap + "/" + n, snap + "/" + n + ".broken"));
+      cuts->push_back("snap/" + n + ": moved to snap/" + n + ".broken: it is at seq " +
+                      std::to_string(*seq) + ", beyond the log's end at seq " +
+                      std::to_string(w->log.last_seq));
+      moved = true;
+    }
+    if (moved) HRC_RETURN_IF_ERROR(fs->SyncDir(snap));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
 
 std::string LogId::Hex() const {
   static const char* kHex = "0123456789abcdef";

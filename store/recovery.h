@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,8 +21,9 @@ struct RecoveredLog {
   std::vector<uint64_t> segments;  // first seqs, ascending
   uint64_t last_seq = 0;
   uint32_t last_chain = 0;
-  uint64_t tail_offset = 0;    // where the next record goes in the last segment
-  uint64_t tail_capacity = 0;  // size of the last segment file
+  uint64_t tail_offset = 0;                 // where the next record goes in the last segment
+  uint64_t tail_capacity = 0;               // size of the last segment file
+  std::optional<uint64_t> newest_recorded;  // first seq wal/NEWEST names, if it exists
   RecoveryReport report;
 };
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "store/record.h"
@@ -84,9 +85,11 @@ void ExpectRefused(const std::string& dir, const std::string& file, const std::s
   EXPECT_EQ(a.status().message(), b.status().message()) << "verdict must be stable";
 }
 
-// Issue 2, test 2: truncate the last segment at every byte offset of its last
-// two records: open recovers the longest whole prefix, then keeps new appends.
-TEST(Recovery, Test2_TruncateAtEveryOffsetOfLastTwoRecords) {
+// Issue 2, test 2: tear the last segment at every byte offset of its last two records
+// (the bytes from there on read as zeros, as after a crash): open recovers the longest
+// whole prefix, then keeps new appends. (Truncating the file instead is not a crash:
+// issue 9, defect 8, below.)
+TEST(Recovery, Test2_TearAtEveryOffsetOfLastTwoRecords) {
   TempDir base(/*fast=*/true);
   std::string good = base.path() + "/good";
   MakeLog(good, 30);
@@ -96,7 +99,9 @@ TEST(Recovery, Test2_TruncateAtEveryOffsetOfLastTwoRecords) {
   std::string work = base.path() + "/work";
   for (uint64_t cut = end - 2 * kRec; cut < end; ++cut) {
     CopyDir(good, work);
-    ASSERT_EQ(::truncate(SegPath(work, segs[0]).c_str(), static_cast<off_t>(cut)), 0);
+    std::string b = ReadFile(SegPath(work, segs[0]));
+    std::fill(b.begin() + static_cast<std::ptrdiff_t>(cut), b.begin() + end, '\0');
+    WriteFile(SegPath(work, segs[0]), b);
     uint64_t whole = (cut - kSegmentHeaderSize) / kRec;
     {
       auto s = Store::Open(SmallOptions(work));
@@ -235,13 +240,15 @@ TEST(Recovery, Test6_SpliceReorderDuplicateForeignSegment) {
     cases.push_back({"duplicate", 0, b});
     b = s1;
     uint64_t n = 1000 - 744;
-    b.replace(kSegmentHeaderSize + n * kRec, kRec, b.substr(kSegmentHeaderSize + (n - 1) * kRec, kRec));
+    b.replace(kSegmentHeaderSize + n * kRec, kRec,
+              b.substr(kSegmentHeaderSize + (n - 1) * kRec, kRec));
     cases.push_back({"duplicate at the tail", 1, b});
   }
   {  // spliced: the same seq's record from another log (valid header, other chain)
     std::string o0 = ReadFile(SegPath(other, SegmentFiles(other)[0]));
     std::string b = s0;
-    b.replace(kSegmentHeaderSize + 200 * kRec, kRec, o0.substr(kSegmentHeaderSize + 200 * kRec, kRec));
+    b.replace(kSegmentHeaderSize + 200 * kRec, kRec,
+              o0.substr(kSegmentHeaderSize + 200 * kRec, kRec));
     cases.push_back({"splice from another log", 0, b});
   }
   {  // a whole segment of another log with the same name
@@ -270,8 +277,8 @@ TEST(Recovery, Test7_MissingSegmentGapAndTempFiles) {
   ExpectRefused(work, segs[2], "missing middle segment");
   {
     auto a = Store::Open(SmallOptions(work));
-    EXPECT_NE(a.status().message().find("expected first seq 745"), std::string::npos)
-        << a.status().message();
+    std::string want = "expected first seq " + std::to_string(*ParseSegmentName(segs[1]));
+    EXPECT_NE(a.status().message().find(want), std::string::npos) << a.status().message();
   }
   // A gap inside a segment: record 300 removed, the rest shifted down.
   CopyDir(good, work);
@@ -319,12 +326,149 @@ TEST(Recovery, VerifyReportsEveryProblemAndRepairCutsThem) {
   EXPECT_EQ(v->last_seq, 10u);
   auto cuts = Repair(dir);
   ASSERT_TRUE(cuts.ok()) << cuts.status().ToString();
-  EXPECT_EQ(cuts->size(), 3u);  // cut in segment 0, segments 1 and 2 moved aside
+  // Cut in segment 0, segments 1 and 2 moved aside, wal/NEWEST now names segment 0.
+  EXPECT_EQ(cuts->size(), 4u);
   ExpectPrefix(dir, 10);
   auto v2 = Verify(dir);
   ASSERT_TRUE(v2.ok());
   EXPECT_TRUE(v2->ok());
   EXPECT_TRUE(v2->problems.empty());
+}
+
+// Issue 9, defect 8: durable evidence that acknowledged records are missing refuses the
+// open (kDataLoss naming the file, the offset and the evidence) and fails verify; repair
+// accepts the loss on the operator's word. Each of these opened silently before.
+
+void ExpectDataLoss(const std::string& dir, const std::string& file, const std::string& evidence,
+                    const std::string& what) {
+  auto a = Store::Open(SmallOptions(dir));
+  ASSERT_FALSE(a.ok()) << what << ": opened with last seq " << (*a)->last_seq();
+  EXPECT_EQ(a.status().code(), Code::kDataLoss) << what;
+  const std::string m = a.status().message();
+  EXPECT_NE(m.find(file), std::string::npos) << what << ": " << m;
+  EXPECT_NE(m.find("offset"), std::string::npos) << what << ": " << m;
+  EXPECT_NE(m.find(evidence), std::string::npos) << what << ": " << m;
+  EXPECT_NE(m.find("hrcctl log repair"), std::string::npos) << what << ": " << m;
+  auto v = Verify(dir);
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  EXPECT_FALSE(v->ok()) << what << ": verify says ok";
+}
+
+// Repairs dir, then opens it: it must end at `last` and take new appends.
+void ExpectRepairedTo(const std::string& dir, uint64_t last) {
+  auto cuts = Repair(dir);
+  ASSERT_TRUE(cuts.ok()) << cuts.status().ToString();
+  EXPECT_FALSE(cuts->empty());
+  auto v = Verify(dir);
+  ASSERT_TRUE(v.ok());
+  EXPECT_TRUE(v->ok()) << (v->problems.empty() ? "" : v->problems[0].what);
+  {
+    auto s = Store::Open(SmallOptions(dir));
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    EXPECT_EQ((*s)->last_seq(), last);
+    AppendN(s->get(), 3, kLen);
+  }
+  auto s = Store::Open(SmallOptions(dir));
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ((*s)->last_seq(), last + 3);
+}
+
+TEST(DataLoss, TruncationInsideAcknowledgedRecordsIsRefusedThenRepaired) {
+  TempDir base(/*fast=*/true);
+  std::string good = base.path() + "/good";
+  MakeLog(good, 300);
+  auto segs = SegmentFiles(good);
+  ASSERT_EQ(segs.size(), 1u);
+  const uint64_t end = kSegmentHeaderSize + 300 * kRec;
+  std::string work = base.path() + "/work";
+  // 20 truncations spread over the acknowledged records (mid-record and on boundaries),
+  // and one just past the last record (no record lost, but the file shrank).
+  std::vector<uint64_t> cuts;
+  for (int i = 0; i < 20; ++i)
+    cuts.push_back(kSegmentHeaderSize + (end - kSegmentHeaderSize) * i / 20 + (i % 2) * 13);
+  cuts.push_back(end);
+  for (uint64_t cut : cuts) {
+    CopyDir(good, work);
+    ASSERT_EQ(::truncate(SegPath(work, segs[0]).c_str(), static_cast<off_t>(cut)), 0);
+    ExpectDataLoss(work, segs[0], "truncated", "truncated at " + std::to_string(cut));
+  }
+  // Repair cuts the partial record and accepts the end.
+  CopyDir(good, work);
+  uint64_t cut = kSegmentHeaderSize + 100 * kRec + 20;
+  ASSERT_EQ(::truncate(SegPath(work, segs[0]).c_str(), static_cast<off_t>(cut)), 0);
+  ExpectRepairedTo(work, 100);
+}
+
+TEST(DataLoss, DeletingTheLastOfThreeSegmentsIsRefusedThenRepaired) {
+  TempDir base(/*fast=*/true);
+  std::string good = base.path() + "/good";
+  MakeLog(good, 1600);
+  auto segs = SegmentFiles(good);
+  ASSERT_EQ(segs.size(), 3u);
+  std::string work = base.path() + "/work";
+  CopyDir(good, work);
+  fs::remove(SegPath(work, segs[2]));
+  ExpectDataLoss(work, segs[2], "missing", "last of three segments deleted");
+  uint64_t last = *ParseSegmentName(segs[2]) - 1;
+  ExpectRepairedTo(work, last);
+  // Every segment deleted: refused too (not a fresh log).
+  CopyDir(good, work);
+  for (const auto& s : segs) fs::remove(SegPath(work, s));
+  ExpectDataLoss(work, segs[2], "no segment", "every segment deleted");
+}
+
+TEST(DataLoss, SnapshotBeyondTheEndIsRefusedThenRepaired) {
+  TempDir base(/*fast=*/true);
+  std::string dir = base.path() + "/d";
+  MakeLog(dir, 30);
+  {
+    auto s = Store::Open(SmallOptions(dir));
+    ASSERT_TRUE(s.ok());
+    Snapshot snap;
+    snap.key = "k";
+    snap.seq = 30;
+    snap.bytes = "state";
+    ASSERT_TRUE((*s)->WriteSnapshot(snap).ok());
+  }
+  // The last five records zeroed in place (full-size file): alone that is a torn tail,
+  // silently cut; the snapshot at seq 30 proves they were durable.
+  auto segs = SegmentFiles(dir);
+  std::string b = ReadFile(SegPath(dir, segs[0]));
+  uint64_t from = kSegmentHeaderSize + 25 * kRec;
+  std::fill(b.begin() + static_cast<std::ptrdiff_t>(from),
+            b.begin() + static_cast<std::ptrdiff_t>(kSegmentHeaderSize + 30 * kRec), '\0');
+  WriteFile(SegPath(dir, segs[0]), b);
+  ExpectDataLoss(dir, "snap/00000000000000000030-", "a snapshot of this log at seq 30",
+                 "snapshot beyond the end");
+  ExpectRepairedTo(dir, 25);
+  bool moved_aside = false;
+  for (const auto& e : fs::directory_iterator(dir + "/snap")) {
+    std::string n = e.path().filename().string();
+    moved_aside = moved_aside || n.find(".broken") != std::string::npos;
+  }
+  EXPECT_TRUE(moved_aside) << "the snapshot beyond the end is kept as *.broken";
+}
+
+TEST(DataLoss, RealTornTailIsStillCutSilentlyAndOldLogsGetEvidence) {
+  TempDir base(/*fast=*/true);
+  std::string dir = base.path() + "/d";
+  MakeLog(dir, 30);
+  auto segs = SegmentFiles(dir);
+  // The last record half-written (its second half zeros), as a crash leaves it.
+  std::string b = ReadFile(SegPath(dir, segs[0]));
+  uint64_t from = kSegmentHeaderSize + 29 * kRec + kRec / 2;
+  std::fill(b.begin() + static_cast<std::ptrdiff_t>(from),
+            b.begin() + static_cast<std::ptrdiff_t>(kSegmentHeaderSize + 30 * kRec), '\0');
+  WriteFile(SegPath(dir, segs[0]), b);
+  // A log written before wal/NEWEST existed opens and gets one.
+  fs::remove(dir + "/wal/NEWEST");
+  {
+    auto s = Store::Open(SmallOptions(dir));
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    EXPECT_EQ((*s)->last_seq(), 29u);
+    EXPECT_FALSE((*s)->recovery().cut.empty());
+  }
+  EXPECT_TRUE(fs::exists(dir + "/wal/NEWEST"));
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 #include "store/segment.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "store/crc32c.h"
@@ -21,6 +22,7 @@ void EncodeSegmentHeader(const SegmentHeader& h, uint8_t out[kSegmentHeaderSize]
   std::memcpy(out + 16, h.log_id.bytes.data(), 16);
   Put64(out + 32, h.first_seq);
   Put32(out + 40, h.prev_chain);
+  Put64(out + 44, h.capacity);
   Put32(out + 60, crc32c::Value(out, 60));
 }
 
@@ -30,8 +32,9 @@ Status DecodeSegmentHeader(std::span<const uint8_t> b, const std::string& file, 
                     std::to_string(b.size()));
   }
   if (std::memcmp(b.data(), kMagic, 8) != 0) {
-    return DataLoss(file + " offset 0: expected magic \"HRCDWAL\\x1a\", found other bytes "
-                           "(not an hrcd segment)");
+    return DataLoss(file +
+                    " offset 0: expected magic \"HRCDWAL\\x1a\", found other bytes "
+                    "(not an hrcd segment)");
   }
   uint32_t crc = Get32(b.data() + 60);
   if (crc32c::Value(b.data(), 60) != crc) {
@@ -46,6 +49,7 @@ Status DecodeSegmentHeader(std::span<const uint8_t> b, const std::string& file, 
   std::memcpy(h->log_id.bytes.data(), b.data() + 16, 16);
   h->first_seq = Get64(b.data() + 32);
   h->prev_chain = Get32(b.data() + 40);
+  h->capacity = Get64(b.data() + 44);
   return Status::Ok();
 }
 
@@ -80,7 +84,9 @@ Result<std::unique_ptr<File>> CreateSegment(FileSystem* fs, const std::string& w
     return s;
   };
   uint8_t hdr[kSegmentHeaderSize];
-  EncodeSegmentHeader(h, hdr);
+  SegmentHeader with_size = h;
+  with_size.capacity = size;
+  EncodeSegmentHeader(with_size, hdr);
   // Preallocate first: ENOSPC here means nothing of the log was written.
   if (Status s = (*f)->Allocate(size); !s.ok()) return fail(s);
   if (Status s = (*f)->PWrite(0, hdr, sizeof hdr); !s.ok()) return fail(s);
@@ -88,6 +94,52 @@ Result<std::unique_ptr<File>> CreateSegment(FileSystem* fs, const std::string& w
   if (Status s = fs->Rename(tmp, wal_dir + "/" + name); !s.ok()) return fail(s);
   HRC_RETURN_IF_ERROR(fs->SyncDir(wal_dir));
   return std::move(*f);
+}
+
+std::string EncodeNewest(const NewestSegment& n) {
+  std::string body = "hrcd newest segment\nlog " + n.log_id.Hex() + "\nfirst_seq " +
+                     std::to_string(n.first_seq) + "\n";
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "%08x", crc32c::Value(body.data(), body.size()));
+  return body + "crc " + crc + "\n";
+}
+
+Status WriteNewestSegment(FileSystem* fs, const std::string& wal_dir, const NewestSegment& n) {
+  return WriteFileAtomic(fs, wal_dir, kNewestFile, EncodeNewest(n));
+}
+
+Result<std::optional<NewestSegment>> ReadNewestSegment(FileSystem* fs, const std::string& wal_dir) {
+  auto b = ReadWholeFile(fs, wal_dir + "/" + kNewestFile);
+  if (!b.ok()) {
+    if (b.status().code() == Code::kNotFound) return std::optional<NewestSegment>();
+    return b.status();
+  }
+  auto bad = [&](const std::string& why) {
+    return DataLoss(std::string("wal/") + kNewestFile + " offset 0: " + why +
+                    " (it is written atomically, so this is not a crash artefact; "
+                    "`hrcctl log repair` rewrites it)");
+  };
+  size_t crc_at = b->rfind("crc ");
+  if (crc_at == std::string::npos || b->size() != crc_at + 13 || b->back() != '\n') {
+    return bad("expected \"hrcd newest segment\" lines ending with a crc line, found " +
+               std::to_string(b->size()) + " other bytes");
+  }
+  NewestSegment n;
+  unsigned long crc = std::strtoul(b->substr(crc_at + 4, 8).c_str(), nullptr, 16);
+  if (crc32c::Value(b->data(), crc_at) != crc) return bad("CRC mismatch");
+  unsigned long long seq = 0;
+  char hex[33] = {0};
+  if (std::sscanf(b->c_str(), "hrcd newest segment\nlog %32[0-9a-f]\nfirst_seq %llu\n", hex,
+                  &seq) != 2 ||
+      std::strlen(hex) != 32) {
+    return bad("fields do not parse");
+  }
+  for (size_t i = 0; i < 16; ++i) {
+    n.log_id.bytes[i] =
+        static_cast<uint8_t>(std::strtoul(std::string(hex + 2 * i, 2).c_str(), nullptr, 16));
+  }
+  n.first_seq = seq;
+  return std::optional<NewestSegment>(n);
 }
 
 namespace {
@@ -141,8 +193,8 @@ SegmentScan ScanSegment(std::span<const uint8_t> b, const SegmentHeader& h, uint
       s.damage = "expected record seq " + std::to_string(expect) + ", found " +
                  std::string(DecodeErrorName(e));
       if (e == DecodeError::kTooLong) {
-        s.damage += " (" + std::to_string(Get32(rest.data())) + " > " +
-                    std::to_string(max_payload) + ")";
+        s.damage +=
+            " (" + std::to_string(Get32(rest.data())) + " > " + std::to_string(max_payload) + ")";
       }
       // A header whose CRC holds but whose fields are invalid was written that way.
       valid_header_wrong_seq =

@@ -92,6 +92,9 @@ class StoreImpl final : public Store {
       SegmentHeader h{log_id_, 1, start.last_chain};
       auto f = CreateSegment(fs_, wal, h, options_.segment_bytes);
       if (f.ok()) {
+        // Evidence for recovery that segment 1 exists (written after it does; an error
+        // here only leaves weaker evidence, never false evidence).
+        (void)WriteNewestSegment(fs_, wal, {log_id_, 1});
         start.tail = std::move(*f);
         start.segments.push_back(1);
         start.tail_offset = kSegmentHeaderSize;
@@ -106,6 +109,10 @@ class StoreImpl final : public Store {
       auto f = fs_->Open(wal + "/" + SegmentName(rec->segments.back()), OpenMode::kReadWrite);
       if (!f.ok()) return f.status();
       start.tail = std::move(*f);
+      if (rec->newest_recorded != rec->segments.back()) {
+        // A log from before wal/NEWEST existed, or a crash between a roll and its update.
+        (void)WriteNewestSegment(fs_, wal, {log_id_, rec->segments.back()});
+      }
     }
     writer_ = std::make_unique<Writer>(fs_, wal, options_, std::move(start));
     return Status::Ok();
@@ -137,6 +144,18 @@ class StoreImpl final : public Store {
     if (s.seq > durable_seq()) {
       return InvalidArgument("WriteSnapshot at seq " + std::to_string(s.seq) +
                              " above the durable seq " + std::to_string(durable_seq()));
+    }
+    if (options_.durability == Durability::kNone) {
+      // With `none` the records are only written to the OS; a snapshot is durable evidence
+      // that its seq was reached (docs/log-format.md, "Recovery"), so sync the segment that
+      // holds it first (earlier segments were synced at their roll).
+      auto segs = segments();
+      auto it = std::upper_bound(segs.begin(), segs.end(), s.seq);
+      if (it != segs.begin()) {
+        auto f = fs_->Open(options_.dir + "/wal/" + SegmentName(*(it - 1)), OpenMode::kReadWrite);
+        if (!f.ok()) return f.status();
+        HRC_RETURN_IF_ERROR((*f)->Sync());
+      }
     }
     std::lock_guard<std::mutex> l(snap_mu_);
     return WriteSnapshotFile(fs_, options_.dir + "/snap", s, log_id_);
@@ -199,8 +218,8 @@ Status ReaderImpl::OpenSegmentFor(uint64_t seq) {
   auto ok = Fill(0, kSegmentHeaderSize, true);
   if (!ok.ok()) return ok.status();
   SegmentHeader h;
-  HRC_RETURN_IF_ERROR(DecodeSegmentHeader(At(0).subspan(0, std::min<size_t>(buf_len_, 64)),
-                                          file_name_, &h));
+  HRC_RETURN_IF_ERROR(
+      DecodeSegmentHeader(At(0).subspan(0, std::min<size_t>(buf_len_, 64)), file_name_, &h));
   off_ = kSegmentHeaderSize;
   chain_ = h.prev_chain;
   return Status::Ok();
@@ -282,8 +301,9 @@ Result<std::unique_ptr<Store>> Store::Open(const Options& options) {
   }
   if (options.durability == Durability::kBatch &&
       (options.batch_interval_ms <= 0 || options.batch_max_events == 0)) {
-    return InvalidArgument("store: batch durability needs batch_interval_ms > 0 and "
-                           "batch_max_events > 0");
+    return InvalidArgument(
+        "store: batch durability needs batch_interval_ms > 0 and "
+        "batch_max_events > 0");
   }
   FileSystem* fs = options.fs ? options.fs : FileSystem::Posix();
   auto s = std::make_unique<StoreImpl>(options, fs);

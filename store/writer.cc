@@ -21,7 +21,9 @@ Writer::Writer(FileSystem* fs, std::string wal_dir, const Options& options, Writ
     : fs_(fs), wal_dir_(std::move(wal_dir)), options_(options), log_id_(start.log_id) {
   tail_offset_ = start.tail_offset;
   tail_capacity_ = start.tail_capacity;
-  last_seq_ = durable_ = synced_ = start.last_seq;
+  last_seq_ = synced_ = start.last_seq;
+  durable_.store(start.last_seq);
+  unhealthy_.store(start.health.state != HealthState::kOk);
   chain_ = start.last_chain;
   health_ = start.health;
   segments_ = std::move(start.segments);
@@ -43,8 +45,25 @@ void Writer::Fail(Status s) {
   health_.state = HealthState::kFailed;
   health_.status = DataLoss("store failed, nothing after seq " + std::to_string(durable_) +
                             " is acknowledged; the next open recovers: " + s.ToString());
+  unhealthy_.store(true);
   durable_cv_.notify_all();
   space_cv_.notify_all();
+}
+
+bool Writer::BumpGates(uint64_t gen, bool all) {
+  bool sleepers = false;
+  for (int i = 0; i < 2; ++i) {
+    if (!all && static_cast<uint64_t>(i) != gen % 2) continue;
+    gates_[i].word.fetch_add(1, std::memory_order_release);
+    sleepers = sleepers || gates_[i].sleepers.load() > 0;
+  }
+  return sleepers;
+}
+
+void Writer::WakeGates(uint64_t gen, bool all) {
+  for (int i = 0; i < 2; ++i) {
+    if (all || static_cast<uint64_t>(i) == gen % 2) gates_[i].word.notify_all();
+  }
 }
 
 Result<uint64_t> Writer::Append(std::span<const Event> batch) {
@@ -65,12 +84,17 @@ Result<uint64_t> Writer::Append(std::span<const Event> batch) {
            pending_bytes_ + bytes <= options_.max_pending_bytes;
   });
   if (health_.state != HealthState::kOk) return health_.status;
-  for (const Event& e : batch) {
+  // A batch that fits in a new segment but not in the rest of this one starts the new one
+  // (the rest stays zeros), so a roll that fails (disk full) refuses the whole batch.
+  const bool roll_first =
+      tail_offset_ + bytes > tail_capacity_ && kSegmentHeaderSize + bytes <= options_.segment_bytes;
+  for (size_t i = 0; i < batch.size(); ++i) {
+    const Event& e = batch[i];
     uint64_t size = RecordSize(e.payload.size());
-    if (chunks_.empty() || tail_offset_ + size > tail_capacity_ ||
-        chunks_.back().bytes.size() + size > kChunkBytes) {
+    const bool roll = (i == 0 && roll_first) || tail_offset_ + size > tail_capacity_;
+    if (chunks_.empty() || roll || chunks_.back().bytes.size() + size > kChunkBytes) {
       Chunk c;
-      if (tail_offset_ + size > tail_capacity_) {
+      if (roll) {
         c.roll = true;
         c.header = {log_id_, last_seq_ + 1, chain_};
         c.capacity = std::max<uint64_t>(options_.segment_bytes, kSegmentHeaderSize + size);
@@ -113,19 +137,22 @@ void Writer::Run() {
     written = durable_;
   }
   std::deque<Chunk> work;
+  std::unique_lock<std::mutex> l(mu_);
   for (;;) {
-    std::unique_lock<std::mutex> l(mu_);
     auto ready = [&] { return stop_ || !chunks_.empty(); };
-    writer_idle_ = true;
-    if (batch && written > synced_) {
-      work_cv_.wait_until(l, last_sync + interval, ready);
-    } else {
-      work_cv_.wait(l, ready);
+    if (!ready()) {
+      writer_idle_ = true;
+      if (batch && written > synced_) {
+        work_cv_.wait_until(l, last_sync + interval, ready);
+      } else {
+        work_cv_.wait(l, ready);
+      }
+      writer_idle_ = false;
     }
-    writer_idle_ = false;
     if (!always && !stop_ && pending_bytes_ < kLingerBytes) {
       // kNone/kBatch have no fdatasync to gather a group behind: linger briefly so
-      // one pwrite carries many appends instead of one wake-up per append.
+      // one pwrite carries many appends instead of one wake-up per append. (kAlways
+      // never lingers: what arrives during a sync is the next group.)
       work_cv_.wait_for(l, kLinger, [&] { return stop_ || pending_bytes_ >= kLingerBytes; });
     }
     if (health_.state == HealthState::kFailed) {
@@ -133,6 +160,7 @@ void Writer::Run() {
       pending_bytes_ = 0;
       space_cv_.notify_all();
       if (stop_) return;
+      work_cv_.wait(l, [&] { return stop_ || !chunks_.empty(); });
       continue;
     }
     work.swap(chunks_);
@@ -140,9 +168,12 @@ void Writer::Run() {
     uint64_t taken = 0;
     for (const auto& c : work) taken += c.bytes.size();
     pending_bytes_ -= taken;
+    const uint64_t gen = ++gen_;
+    in_pass_ = true;
+    taken_upto_ = last_seq_;
     uint64_t synced_before = synced_;
     l.unlock();
-    space_cv_.notify_all();
+    if (taken > 0) space_cv_.notify_all();
 
     Status err;
     bool read_only = false;
@@ -155,7 +186,8 @@ void Writer::Run() {
           synced_before = written;
           std::lock_guard<std::mutex> g(mu_);
           synced_events_ += written - synced_;
-          synced_ = durable_ = written;
+          synced_ = written;
+          durable_.store(written);
           ++syncs_;
           durable_cv_.notify_all();
         }
@@ -166,6 +198,9 @@ void Writer::Run() {
           break;
         }
         file_ = std::move(*f);
+        // Durable evidence that this segment exists (recovery refuses a log whose newest
+        // segment is older); an error leaves older evidence, never wrong evidence.
+        (void)WriteNewestSegment(fs_, wal_dir_, {log_id_, c.header.first_seq});
         std::lock_guard<std::mutex> g(mu_);
         segments_.push_back(c.header.first_seq);
       }
@@ -173,34 +208,38 @@ void Writer::Run() {
       if (!err.ok()) break;
       written = c.last_seq;
     }
-    bool due = always || (batch && (written - synced_before >= options_.batch_max_events ||
-                                    Clock::now() - last_sync >= interval || stopping)) ||
+    bool due = always ||
+               (batch && (written - synced_before >= options_.batch_max_events ||
+                          Clock::now() - last_sync >= interval || stopping)) ||
                (stopping && written > synced_before);
+    bool did_sync = false;
     if (err.ok() && file_ && due && written > synced_before) {
       err = file_->Sync();
       last_sync = Clock::now();
-      if (err.ok()) {
-        std::lock_guard<std::mutex> g(mu_);
-        synced_events_ += written - synced_before;
-        ++syncs_;
-        synced_ = written;
-      }
+      did_sync = err.ok();
     }
     l.lock();
+    if (did_sync) {
+      synced_events_ += written - synced_before;
+      ++syncs_;
+      synced_ = written;
+    }
     for (auto& c : work) {
       if (spare_.size() >= kMaxSpares || c.bytes.capacity() > kMaxSpareCapacity) continue;
       c.bytes.clear();
       spare_.push_back(std::move(c.bytes));
     }
     work.clear();
+    in_pass_ = false;
     if (!err.ok()) {
       if (read_only) {
         // Disk full before anything of the new segment was written: what was
         // durable stays served, nothing more is accepted.
         health_.state = HealthState::kReadOnly;
-        health_.status = ResourceExhausted(
-            "store is read-only: " + err.message() + "; appends after seq " +
-            std::to_string(durable_) + " are refused, reads are served; free space and restart");
+        health_.status =
+            ResourceExhausted(err.message() + "; appends after seq " + std::to_string(durable_) +
+                              " are refused, reads are served; free space and restart");
+        unhealthy_.store(true);
         chunks_.clear();
         pending_bytes_ = 0;
         durable_cv_.notify_all();
@@ -208,16 +247,29 @@ void Writer::Run() {
       } else {
         Fail(err);
       }
-      if (stop_) return;
+      BumpGates(gen, true);
+      const bool stop = stop_;
+      l.unlock();
+      WakeGates(gen, true);
+      if (stop) return;
+      l.lock();
       continue;
     }
-    durable_ = always || batch ? synced_ : written;
-    durable_cv_.notify_all();
+    durable_.store(always || batch ? synced_ : written);
+    durable_cv_.notify_all();  // timed waiters only; no syscall when there are none
+    if (BumpGates(gen, false)) {
+      // Wake outside the lock, then look for the next group at once: the appends that
+      // arrived during the sync are already pending.
+      l.unlock();
+      WakeGates(gen, false);
+      l.lock();
+    }
     if (stopping) return;
   }
 }
 
 Status Writer::WaitDurable(uint64_t seq, std::optional<std::chrono::milliseconds> timeout) {
+  if (durable_.load(std::memory_order_acquire) >= seq) return Status::Ok();
   std::unique_lock<std::mutex> l(mu_);
   if (seq > last_seq_) {
     return InvalidArgument("WaitDurable(" + std::to_string(seq) + "): seq above last appended " +
@@ -231,16 +283,24 @@ Status Writer::WaitDurable(uint64_t seq, std::optional<std::chrono::milliseconds
                                                  std::to_string(timeout->count()) + " ms");
     }
   } else {
-    durable_cv_.wait(l, done);
+    while (!done()) {
+      // The pass that took seq ends its gate; one that has not taken it yet is the next.
+      const bool current = in_pass_ && seq <= taken_upto_;
+      Gate& g = gates_[(gen_ + (current ? 0 : 1)) % 2];
+      const uint32_t word = g.word.load(std::memory_order_acquire);
+      g.sleepers.fetch_add(1);
+      l.unlock();
+      g.word.wait(word, std::memory_order_acquire);
+      g.sleepers.fetch_sub(1);
+      if (durable_.load(std::memory_order_acquire) >= seq) return Status::Ok();
+      l.lock();
+    }
   }
   if (durable_ >= seq) return Status::Ok();
   return health_.status;
 }
 
-uint64_t Writer::durable_seq() const {
-  std::lock_guard<std::mutex> l(mu_);
-  return durable_;
-}
+uint64_t Writer::durable_seq() const { return durable_.load(std::memory_order_acquire); }
 uint64_t Writer::last_seq() const {
   std::lock_guard<std::mutex> l(mu_);
   return last_seq_;

@@ -271,6 +271,38 @@ TEST(Writer, Test10_EnospcAtRollMakesReadOnly) {
   EXPECT_EQ(ReadAll(s->get()).size(), durable);
 }
 
+// Issue 9, defect 7: disk full at a roll refuses whole batches. A batch that does not fit
+// in the rest of the segment starts the next one, so when that cannot be allocated nothing
+// of the batch is durable or in the log (its first records used to be written and synced
+// into the old segment while the caller was told it failed), and health says "disk full".
+TEST(Writer, DiskFullAtRollRefusesTheWholeBatch) {
+  MemFileSystem fs;
+  ASSERT_TRUE(fs.MkDir("/d").ok());
+  Options o = SmallOptions("/d", &fs);
+  o.segment_bytes = 4096;
+  {
+    auto s = Store::Open(o);
+    ASSERT_TRUE(s.ok());
+    testing::AppendN(s->get(), 10, 200);  // 64 + 10 * 248 = 2544 bytes; 6 more would fit
+    fs.FailNext(MemFileSystem::Op::kAllocate, ENOSPC);
+    std::vector<std::string> ps(8, std::string(200, 'b'));
+    std::vector<Event> batch;
+    for (const auto& p : ps) batch.push_back(Event{1, 1, 1, p});
+    auto t = (*s)->Append(batch);
+    ASSERT_TRUE(t.ok()) << t.status().ToString();
+    Status w = (*s)->WaitDurable(*t);
+    EXPECT_EQ(w.code(), Code::kResourceExhausted) << w.ToString();
+    EXPECT_EQ((*s)->durable_seq(), 10u);
+    Health h = (*s)->health();
+    EXPECT_EQ(h.state, HealthState::kReadOnly);
+    EXPECT_EQ(h.status.message().rfind("disk full: ", 0), 0u) << h.status.message();
+    EXPECT_EQ(ReadAll(s->get()).size(), 10u);
+  }
+  auto s = Store::Open(o);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ((*s)->last_seq(), 10u) << "records of the refused batch reached the log";
+}
+
 TEST(Writer, Test10_EnospcOnFirstSegmentOpensReadOnly) {
   MemFileSystem fs;
   ASSERT_TRUE(fs.MkDir("/d").ok());

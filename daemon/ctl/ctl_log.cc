@@ -1,25 +1,30 @@
 // daemon/ctl/ctl_log.cc — `hrcctl log verify|dump|repair DIR`: offline tools over
 // a data directory's event log (store/, docs/log-format.md).
-//   verify  checks every segment and reports every problem; exit 1 if any
-//           problem other than a torn tail (which the next open cuts).
+//   verify  checks every segment and the durable evidence of how far the log reached
+//           (docs/log-format.md, "Recovery"); reports every problem; exit 1 if any
+//           problem other than a torn tail (which the next open cuts), 2 if unreadable.
 //   dump    prints the records (human, or one JSON object per line with --json);
 //           --canonical leaves out wall time and the log id so two logs of the
 //           same inputs compare equal with diff.
-//   repair  cuts the log at its first problem, whatever it is, prints exactly
-//           what it cut and keeps the cut bytes as *.broken files. The only
-//           operation that drops records beyond a torn tail.
+//   repair  cuts the log at its first problem, whatever it is, accepts what the
+//           evidence says is missing, prints exactly what it did, keeps the cut bytes
+//           as *.broken files and records an operator_repair meta record
+//           (docs/events.md). The only operation that drops records beyond a torn tail.
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "daemon/ctl/commands.h"
 #include "store/store.h"
 
 namespace hrc::ctl {
 namespace {
+
+// docs/events.md, "Meta records": operator_repair (daemon/core/events.h rt::kOperatorRepair).
+constexpr uint16_t kOperatorRepairType = 0x0304;
 
 struct LogArgs {
   std::string dir;
@@ -60,7 +65,9 @@ int Verify(const LogArgs& a) {
       problems.push_back(
           {{"file", p.file}, {"offset", p.offset}, {"what", p.what}, {"torn_tail", p.torn_tail}});
     }
-    nlohmann::json out = {{"ok", r->ok()}, {"records", r->records}, {"last_seq", r->last_seq},
+    nlohmann::json out = {{"ok", r->ok()},
+                          {"records", r->records},
+                          {"last_seq", r->last_seq},
                           {"problems", problems}};
     if (!a.canonical) out["log_id"] = r->log_id.Hex();
     std::cout << out.dump() << "\n";
@@ -136,6 +143,34 @@ int Repair(const LogArgs& a) {
     return kExitOk;
   }
   for (const auto& c : *cuts) std::cout << "cut: " << c << "\n";
+  {
+    // The repair itself goes into the log: an operator_repair meta record (docs/events.md,
+    // type 0x0304, schema 1), so the loss is visible to whoever reads the log later.
+    store::Options o;
+    o.dir = a.dir;
+    auto s = store::Store::Open(o);
+    if (!s.ok()) {
+      std::fprintf(stderr, "hrcctl log repair: the log was cut but does not open: %s\n",
+                   s.status().ToString().c_str());
+      return kExitCheckFailed;
+    }
+    nlohmann::json note = {{"tool", "hrcctl log repair"},
+                           {"cuts", *cuts},
+                           {"last_seq", (*s)->last_seq()},
+                           {"wall_ns", std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                           std::chrono::system_clock::now().time_since_epoch())
+                                           .count()}};
+    const std::string payload = note.dump();
+    store::Event e{kOperatorRepairType, 1, note["wall_ns"].get<int64_t>(), payload};
+    auto t = (*s)->Append({&e, 1});
+    Status w = t.ok() ? (*s)->WaitDurable(*t) : t.status();
+    if (!w.ok()) {
+      std::fprintf(stderr, "hrcctl log repair: recording the repair failed: %s\n",
+                   w.ToString().c_str());
+      return kExitCheckFailed;
+    }
+    std::cout << "recorded: operator_repair at seq " << *t << "\n";
+  }
   auto v = store::Verify(a.dir);
   if (v.ok()) {
     std::cout << "the log now ends at seq " << v->last_seq << " (" << v->records << " records)\n";
@@ -147,10 +182,19 @@ void AddLogCommands(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<LogArgs>();
   CLI::App* log = app.add_subcommand("log", "offline tools for a data directory's event log");
   log->require_subcommand(1);
-  CLI::App* verify = log->add_subcommand("verify", "check every segment; report every problem");
+  CLI::App* verify = log->add_subcommand(
+      "verify",
+      "check every segment and the evidence of how far the log reached (segment sizes, "
+      "wal/NEWEST, snapshots); report every problem. Exit 0: sound (a torn tail alone is "
+      "sound); 1: damaged or records missing (the daemon refuses to open it; see `log "
+      "repair`); 2: cannot be read");
   CLI::App* dump = log->add_subcommand("dump", "print the records");
   CLI::App* repair = log->add_subcommand(
-      "repair", "cut the log at its first problem (keeps the cut bytes as *.broken)");
+      "repair",
+      "cut the log at its first problem and accept what is missing, on your word (keeps the "
+      "cut bytes as *.broken, moves snapshots beyond the new end aside, records an "
+      "operator_repair record). Exit 0: repaired or nothing to do; 1: the repaired log does "
+      "not open; 2: cannot be read or locked");
   for (CLI::App* c : {verify, dump, repair}) {
     c->add_option("dir", args->dir, "data directory of hrcd")->required();
   }

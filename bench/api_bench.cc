@@ -10,20 +10,39 @@
 // redis-server is started by this program in a temporary directory
 // (--port 0 --unixsocket ... --save '' --appendonly no) and stopped at the end; without
 // it the Redis rows are skipped with a message. The summary at the end prints the ratios.
+//
+// The control-flood row (issue 9, defect 6): 200 connections keep 64 human.signal requests
+// (each with its own request_id) in flight each, and one more client measures daemon.status
+// latency meanwhile; the goal is a status p99 <= 50 ms, beside the same client's p99 without
+// the flood (the daemon.status x1 row). The fake Backend's Control() is built like the
+// core's (daemon/core/core.cc, Enqueue): a queue bounded at queue.bound (4096) where a full
+// queue makes Control() wait up to propose_deadline_ms (2 s), drained by one "core thread"
+// that answers a batch per simulated fsync (HRC_API_BENCH_FSYNC_US, default 1000 us) plus
+// the core's work per control (HRC_API_BENCH_CORE_RATE controls/s, default 2000: the rate
+// issue 9 measured on the real daemon under this load), so the flood saturates it as it did.
+// HRC_API_BENCH_FLOOD_SOCKET=PATH aims that row at a running hrcd instead (its signal:
+// HRC_API_BENCH_SIGNAL, default task_done, the crusher cell's).
 #include <benchmark/benchmark.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdlib.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <cstring>
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <string>
 #include <thread>
+#include <unordered_map>
 #include <vector>
 
 #include "daemon/rpc/client.h"
@@ -73,7 +92,19 @@ json RealisticState() {
 
 class BenchBackend : public hrc::rpc::Backend {
  public:
-  BenchBackend() : state_(hrc::rpc::MakeJsonText(RealisticState())) {}
+  BenchBackend() : state_(hrc::rpc::MakeJsonText(RealisticState())) {
+    if (const char* f = std::getenv("HRC_API_BENCH_FSYNC_US")) fsync_us_ = std::atoi(f);
+    if (const char* r = std::getenv("HRC_API_BENCH_CORE_RATE")) core_rate_ = std::atof(r);
+    core_ = std::thread([this] { CoreLoop(); });
+  }
+  ~BenchBackend() override {
+    {
+      std::lock_guard lock(qmu_);
+      stopping_ = true;
+    }
+    qcv_.notify_all();
+    core_.join();
+  }
   hrc::Result<json> Status() override {
     return json{{"run", {{"id", "0b5f3c2e-run"}, {"started_seq", 1}}},
                 {"durable_seq", 1024},
@@ -94,13 +125,55 @@ class BenchBackend : public hrc::rpc::Backend {
     return hrc::rpc::Subscription{1, 1024};
   }
   void Unsubscribe(hrc::rpc::SubscriptionId) override {}
+  // Like Core::Enqueue: wait for room up to the deadline, then refuse.
   void Control(hrc::rpc::ControlRequest, hrc::rpc::ControlDone done) override {
-    done(hrc::rpc::ControlReply{});
+    std::unique_lock lock(qmu_);
+    if (queue_.size() >= kQueueBound) {
+      bool room = qcv_.wait_for(lock, std::chrono::milliseconds(2000),
+                                [&] { return queue_.size() < kQueueBound || stopping_; });
+      if (!room) {
+        lock.unlock();
+        done(hrc::Unavailable("the core's queue stayed full past its deadline"));
+        return;
+      }
+    }
+    queue_.push_back(std::move(done));
+    qcv_.notify_all();
   }
   size_t state_bytes() const { return state_->size(); }
 
  private:
+  static constexpr size_t kQueueBound = 4096;  // hrcd.yaml queue.bound's default
+  // One batch per simulated fsync, answered in order, like the core loop's group commit.
+  void CoreLoop() {
+    uint64_t seq = 1024;
+    std::unique_lock lock(qmu_);
+    for (;;) {
+      qcv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty() && stopping_) return;
+      std::deque<hrc::rpc::ControlDone> batch;
+      batch.swap(queue_);
+      qcv_.notify_all();
+      lock.unlock();
+      std::this_thread::sleep_for(std::chrono::microseconds(
+          fsync_us_ + static_cast<int64_t>(batch.size() * 1e6 / std::max(core_rate_, 1.0))));
+      for (auto& done : batch) {
+        hrc::rpc::ControlReply r;
+        r.seq = ++seq;
+        done(r);
+      }
+      lock.lock();
+    }
+  }
+
   hrc::rpc::JsonText state_;
+  int fsync_us_ = 1000;
+  double core_rate_ = 2000;
+  std::mutex qmu_;
+  std::condition_variable qcv_;
+  std::deque<hrc::rpc::ControlDone> queue_;  // GUARDED_BY(qmu_)
+  bool stopping_ = false;                    // GUARDED_BY(qmu_)
+  std::thread core_;
 };
 
 struct Env {
@@ -262,6 +335,191 @@ void BM_Request(benchmark::State& state, Target target, std::string method) {
   Record(state, name, lat);
 }
 
+// Microseconds at quantile p of nanosecond samples.
+double Percentile(std::vector<int64_t> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
+  return v[i] / 1000.0;
+}
+
+// ---- control flood (issue 9, defect 6) ----
+
+struct FloodResult {
+  std::vector<int64_t> status_ns;  // daemon.status latencies under the flood
+  int status_timeouts = 0;
+  std::vector<int64_t> ack_ns;  // control request -> answer
+  uint64_t acks = 0, errors = 0, refused_connections = 0;
+  double seconds = 0;
+  std::string note;
+};
+FloodResult g_flood;
+bool g_flood_ran = false;
+
+constexpr int kFloodConnections = 200, kFloodInflight = 64;
+
+// One flooder thread drives `fds` with poll(): each connection always has kFloodInflight
+// requests written and unanswered; every answer read is replaced by a new request.
+void Flood(std::vector<int> fds, int first_conn, const std::string& signal, std::atomic<bool>* stop,
+           FloodResult* out, std::mutex* out_mu) {
+  using Clock = std::chrono::steady_clock;
+  struct Conn {
+    int fd = -1;
+    uint64_t next_id = 1;
+    std::unordered_map<uint64_t, Clock::time_point> sent;
+    std::string in;
+    bool dead = false;
+  };
+  std::vector<Conn> conns;
+  for (int fd : fds) {
+    conns.emplace_back();
+    conns.back().fd = fd;
+  }
+  std::vector<int64_t> ack_ns;
+  uint64_t acks = 0, errors = 0;
+  auto send = [&](Conn& c, int n) {
+    std::string out;
+    for (int k = 0; k < n; ++k) {
+      uint64_t id = c.next_id++;
+      out += "{\"jsonrpc\":\"2.0\",\"id\":" + std::to_string(id) +
+             ",\"method\":\"human.signal\",\"params\":{\"name\":\"" + signal +
+             "\",\"request_id\":\"flood-" + std::to_string(first_conn + (&c - conns.data())) + "-" +
+             std::to_string(id) + "\"}}\n";
+      c.sent[id] = Clock::now();
+    }
+    size_t off = 0;
+    while (off < out.size()) {
+      ssize_t w = ::send(c.fd, out.data() + off, out.size() - off, MSG_NOSIGNAL);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        c.dead = true;
+        return;
+      }
+      off += static_cast<size_t>(w);
+    }
+  };
+  for (Conn& c : conns) send(c, kFloodInflight);
+  std::vector<pollfd> pfds(conns.size());
+  char buf[1 << 16];
+  while (!stop->load()) {
+    for (size_t i = 0; i < conns.size(); ++i) {
+      pfds[i] = pollfd{conns[i].dead ? -1 : conns[i].fd, POLLIN, 0};
+    }
+    if (::poll(pfds.data(), pfds.size(), 50) <= 0) continue;
+    for (size_t i = 0; i < conns.size(); ++i) {
+      if (!(pfds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      Conn& c = conns[i];
+      ssize_t n = ::recv(c.fd, buf, sizeof(buf), MSG_DONTWAIT);
+      if (n <= 0) {
+        if (n == 0 || (errno != EAGAIN && errno != EINTR)) c.dead = true;
+        continue;
+      }
+      c.in.append(buf, static_cast<size_t>(n));
+      int answered = 0;
+      size_t start = 0, nl;
+      auto now = Clock::now();
+      while ((nl = c.in.find('\n', start)) != std::string::npos) {
+        std::string_view line(c.in.data() + start, nl - start);
+        start = nl + 1;
+        // {"jsonrpc":"2.0","id":N,...
+        size_t p = line.find("\"id\":");
+        if (p == std::string_view::npos) continue;
+        uint64_t id = std::strtoull(line.data() + p + 5, nullptr, 10);
+        auto it = c.sent.find(id);
+        if (it == c.sent.end()) continue;
+        ack_ns.push_back(
+            std::chrono::duration_cast<std::chrono::nanoseconds>(now - it->second).count());
+        c.sent.erase(it);
+        if (line.find("\"error\"") != std::string_view::npos) {
+          ++errors;
+        } else {
+          ++acks;
+        }
+        ++answered;
+      }
+      c.in.erase(0, start);
+      if (answered > 0) send(c, answered);
+    }
+  }
+  std::lock_guard lock(*out_mu);
+  out->ack_ns.insert(out->ack_ns.end(), ack_ns.begin(), ack_ns.end());
+  out->acks += acks;
+  out->errors += errors;
+  for (Conn& c : conns) ::close(c.fd);
+}
+
+// The row: flood for 1 s to reach the steady state, then measure daemon.status back to back
+// for the benchmark's min time while the flood goes on.
+void BM_StatusUnderControlFlood(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const char* ext = std::getenv("HRC_API_BENCH_FLOOD_SOCKET");
+  const std::string path = ext && *ext ? ext : g_env->hrcd_socket;
+  const char* sig = std::getenv("HRC_API_BENCH_SIGNAL");
+  const std::string signal = sig && *sig ? sig : "task_done";
+  FloodResult res;
+  std::mutex res_mu;
+  for (auto _ : state) {
+    std::vector<int> fds;
+    for (int i = 0; i < kFloodConnections; ++i) {
+      auto s = LineSocket::Connect(path);
+      if (!s.ok()) {
+        state.SkipWithError(s.status().ToString().c_str());
+        return;
+      }
+      fds.push_back(::dup((*s)->fd()));  // the LineSocket closes its own fd
+    }
+    auto probe = hrc::rpc::Client::Connect(path);
+    if (!probe.ok()) {
+      state.SkipWithError(probe.status().ToString().c_str());
+      return;
+    }
+    (*probe)->socket().SetTimeout(std::chrono::milliseconds(10000));
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> flooders;
+    constexpr int kFlooders = 4;
+    for (int t = 0; t < kFlooders; ++t) {
+      std::vector<int> mine;
+      for (int i = t; i < kFloodConnections; i += kFlooders) mine.push_back(fds[i]);
+      flooders.emplace_back(Flood, std::move(mine), t * 1000, signal, &stop, &res, &res_mu);
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    const auto t0 = Clock::now();
+    const auto until = t0 + std::chrono::seconds(5);
+    const std::string req = "{\"jsonrpc\":\"2.0\",\"id\":1,\"method\":\"daemon.status\"}\n";
+    while (Clock::now() < until) {
+      auto a = Clock::now();
+      auto line = (*probe)->CallRaw(req.substr(0, req.size() - 1));
+      auto b = Clock::now();
+      if (!line.ok()) {
+        if (line.status().code() == hrc::Code::kDeadlineExceeded) {
+          ++res.status_timeouts;
+          // The late answer would be taken for the next one's: start a fresh connection.
+          probe = hrc::rpc::Client::Connect(path);
+          if (!probe.ok()) break;
+          (*probe)->socket().SetTimeout(std::chrono::milliseconds(10000));
+          continue;
+        }
+        res.note = line.status().ToString();
+        break;
+      }
+      if (line->find("\"result\"") == std::string::npos) {
+        res.note = "bad status answer: " + line->substr(0, 200);
+        break;
+      }
+      res.status_ns.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count());
+      // A person polling status: 20 per second, not a second flood.
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    res.seconds = std::chrono::duration<double>(Clock::now() - t0).count() + 1.0;
+    stop = true;
+    for (auto& t : flooders) t.join();
+  }
+  state.counters["status_p99_ms"] = Percentile(res.status_ns, 0.99) / 1000.0;
+  state.counters["acks/s"] = res.acks / std::max(res.seconds, 1e-9);
+  g_flood = std::move(res);
+  g_flood_ran = true;
+}
+
 // Captures req/s per run for the summary.
 class Reporter : public benchmark::ConsoleReporter {
  public:
@@ -276,13 +534,6 @@ class Reporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
   }
 };
-
-double Percentile(std::vector<int64_t> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
-  return v[i] / 1000.0;
-}
 
 }  // namespace
 
@@ -332,6 +583,10 @@ int main(int argc, char** argv) {
       }
     }
   }
+  benchmark::RegisterBenchmark("hrcd/daemon.status_under_control_flood", BM_StatusUnderControlFlood)
+      ->Iterations(1)
+      ->UseRealTime()
+      ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   Reporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
@@ -352,6 +607,24 @@ int main(int argc, char** argv) {
         std::printf("\n");
       }
     }
+  }
+  if (g_flood_ran) {
+    const FloodResult& f = g_flood;
+    double quiet_p99 = Percentile(g_lat["hrcd daemon.status x1"], 0.99);
+    double p99 = Percentile(f.status_ns, 0.99);
+    std::printf(
+        "\ncontrol flood: %d connections x %d human.signal in flight, %.1f s: %llu acks "
+        "(%.0f/s), %llu errors, ack p50 %.1f ms p99 %.1f ms\n",
+        kFloodConnections, kFloodInflight, f.seconds, static_cast<unsigned long long>(f.acks),
+        f.acks / std::max(f.seconds, 1e-9), static_cast<unsigned long long>(f.errors),
+        Percentile(f.ack_ns, 0.50) / 1000.0, Percentile(f.ack_ns, 0.99) / 1000.0);
+    std::printf(
+        "%-28s %12zu %10.1f %10.1f   p99 %.1f ms (goal <= 50 ms: %s), max %.1f ms, %d timed "
+        "out (10 s); quiet p99 %.1f us\n",
+        "hrcd daemon.status flood", f.status_ns.size(), Percentile(f.status_ns, 0.50), p99,
+        p99 / 1000.0, p99 <= 50000.0 && f.status_timeouts == 0 ? "met" : "NOT met",
+        Percentile(f.status_ns, 1.0) / 1000.0, f.status_timeouts, quiet_p99);
+    if (!f.note.empty()) std::printf("  note: %s\n", f.note.c_str());
   }
   env.server->Stop();
   StopRedis(&env);

@@ -10,6 +10,16 @@
 // Lifetime: state that a late backend callback may touch (io_context, options, stats, the
 // request_id cache) lives in a shared `Shared` object that connections co-own, so a control
 // answer that arrives after Server::Stop() finds a closed connection and does nothing.
+//
+// Control requests (docs/protocol.md "Limits and configuration"): a socket thread never
+// calls Backend::Control. It puts the request in its connection's lane; one control thread
+// takes one request from each lane in turn (round robin over the connections that have
+// one waiting), at most max_control_inflight_per_client per connection and
+// max_control_inflight in all at the backend. So reads are answered on the socket threads
+// whatever the controls do, and one connection's flood cannot take the others' turns.
+//
+// Timeouts: a line must end within line_timeout_ms of its first byte; a connection with
+// nothing going on for idle_timeout_ms is closed; both get an error line saying why first.
 #include "daemon/rpc/server.h"
 
 #include <sys/socket.h>
@@ -22,6 +32,8 @@
 #include <asio.hpp>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <list>
@@ -37,6 +49,7 @@ namespace {
 
 using asio::local::stream_protocol;
 using nlohmann::json;
+using SteadyClock = std::chrono::steady_clock;
 
 constexpr size_t kReadChunk = 64 * 1024;
 
@@ -64,12 +77,10 @@ class DedupCache {
     std::unique_lock lock(mu_);
     auto it = map_.find(key);
     if (it == map_.end()) {
-      lru_.push_front(key);
       Entry e;
       e.fingerprint = fingerprint;
-      e.lru = lru_.begin();
+      e.lru = lru_.end();  // in flight: not in the LRU list until answered
       map_.emplace(key, std::move(e));
-      Evict();
       return true;
     }
     Entry& e = it->second;
@@ -83,7 +94,7 @@ class DedupCache {
                                                        "); use a fresh request_id"}});
       return false;
     }
-    lru_.splice(lru_.begin(), lru_, e.lru);
+    if (e.done) lru_.splice(lru_.begin(), lru_, e.lru);
     if (e.done) {
       CachedAnswer a = e.answer;
       lock.unlock();
@@ -102,13 +113,15 @@ class DedupCache {
       std::lock_guard lock(mu_);
       auto it = map_.find(key);
       if (it == map_.end()) return;
+      if (it->second.done) return;  // answered already (cannot happen: one Finish per Begin)
       waiters = std::move(it->second.waiters);
       if (answer.is_error) {
-        lru_.erase(it->second.lru);
         map_.erase(it);
       } else {
         it->second.done = true;
         it->second.answer = answer;
+        lru_.push_front(key);
+        it->second.lru = lru_.begin();
         Evict();
       }
     }
@@ -121,24 +134,37 @@ class DedupCache {
     bool done = false;
     CachedAnswer answer;
     std::vector<AnswerFn> waiters;
-    std::list<std::string>::iterator lru;
+    std::list<std::string>::iterator lru;  // valid once done
   };
-  // REQUIRES: mu_ held. Evicts answered entries from the cold end; in-flight ones stay.
+  // REQUIRES: mu_ held. Keeps at most capacity_ answered entries, dropping the coldest.
+  // In-flight entries are not in lru_ (their number is bounded by the clients' in-flight
+  // limits), so this is O(1) per call however many are in flight.
   void Evict() {
-    auto it = lru_.end();
-    while (map_.size() > capacity_ && it != lru_.begin()) {
-      --it;
-      auto m = map_.find(*it);
-      if (m->second.done) {
-        map_.erase(m);
-        it = lru_.erase(it);
-      }
+    while (lru_.size() > capacity_) {
+      map_.erase(lru_.back());
+      lru_.pop_back();
     }
   }
   const size_t capacity_;
   std::mutex mu_;
-  std::list<std::string> lru_;                  // GUARDED_BY(mu_), most recent first
+  std::list<std::string> lru_;                  // GUARDED_BY(mu_) answered, most recent first
   std::unordered_map<std::string, Entry> map_;  // GUARDED_BY(mu_)
+};
+
+// ---- control lanes (the fair turn of control requests) ----------------------------------
+
+struct PendingControl {
+  ControlRequest request;
+  std::string key;   // request_id, "" when none (then not in the DedupCache)
+  AnswerFn deliver;  // any thread; answers the connection (if it is still there)
+};
+
+// One connection's control requests, guarded by Shared::ctl_mu.
+struct ControlLane {
+  std::deque<PendingControl> waiting;
+  size_t inflight = 0;   // at the backend
+  bool in_ring = false;  // queued in Shared::ring
+  bool closed = false;   // the connection is gone: nothing more is dispatched
 };
 
 }  // namespace
@@ -154,12 +180,115 @@ using Strand = asio::strand<asio::io_context::executor_type>;
 struct Shared {
   Shared(ServerOptions o, Backend* b)
       : options(std::move(o)), backend(b), dedup(options.dedup_entries) {}
+  std::weak_ptr<Shared> self;  // set once after make_shared, for the control callbacks
   ServerOptions options;
   Backend* backend;  // outlives the Server (server.h)
   ParseLimits limits;
   DedupCache dedup;
   std::atomic<uint64_t> clients{0}, subscribers{0}, accepted_total{0}, refused_total{0},
-      requests_total{0}, errors_total{0}, dropped_subscribers{0};
+      requests_total{0}, errors_total{0}, dropped_subscribers{0}, timed_out_total{0};
+
+  // The control turn (see the top of this file).
+  std::mutex ctl_mu;
+  std::condition_variable ctl_cv;
+  std::deque<std::shared_ptr<ControlLane>> ring;  // GUARDED_BY(ctl_mu) lanes with a turn due
+  size_t ctl_inflight = 0;                        // GUARDED_BY(ctl_mu)
+  size_t ctl_waiting = 0;                         // GUARDED_BY(ctl_mu)
+  bool ctl_stop = false;                          // GUARDED_BY(ctl_mu)
+
+  // REQUIRES: ctl_mu held.
+  void MaybeRingLocked(const std::shared_ptr<ControlLane>& lane) {
+    if (!lane->closed && !lane->in_ring && !lane->waiting.empty() &&
+        lane->inflight < options.max_control_inflight_per_client) {
+      lane->in_ring = true;
+      ring.push_back(lane);
+      ctl_cv.notify_one();
+    }
+  }
+
+  // Any thread. Queues `p` on its connection's lane.
+  void SubmitControl(const std::shared_ptr<ControlLane>& lane, PendingControl p) {
+    std::lock_guard lock(ctl_mu);
+    if (ctl_stop || lane->closed) return;  // the connection or server is going away
+    lane->waiting.push_back(std::move(p));
+    ++ctl_waiting;
+    MaybeRingLocked(lane);
+  }
+
+  // The connection closed: its waiting requests are never sent. A request_id among them is
+  // released with an error (nothing was appended), so a retry elsewhere runs again.
+  void CloseLane(const std::shared_ptr<ControlLane>& lane) {
+    std::deque<PendingControl> dropped;
+    {
+      std::lock_guard lock(ctl_mu);
+      lane->closed = true;
+      dropped.swap(lane->waiting);
+      ctl_waiting -= dropped.size();
+    }
+    for (PendingControl& p : dropped) {
+      if (!p.key.empty()) {
+        dedup.Finish(p.key, CachedAnswer{true, "",
+                                         RpcError{kUnavailable,
+                                                  "the connection that sent this request_id "
+                                                  "closed before it reached the core; nothing "
+                                                  "was appended, retry"}});
+      }
+    }
+  }
+
+  // The control thread: round robin over the lanes with a request waiting.
+  void ControlLoop() {
+    for (;;) {
+      std::shared_ptr<ControlLane> lane;
+      PendingControl p;
+      {
+        std::unique_lock lock(ctl_mu);
+        ctl_cv.wait(lock, [&] {
+          return ctl_stop || (!ring.empty() && ctl_inflight < options.max_control_inflight);
+        });
+        if (ctl_stop) return;
+        lane = std::move(ring.front());
+        ring.pop_front();
+        lane->in_ring = false;
+        if (lane->closed || lane->waiting.empty()) continue;
+        p = std::move(lane->waiting.front());
+        lane->waiting.pop_front();
+        --ctl_waiting;
+        ++lane->inflight;
+        ++ctl_inflight;
+        MaybeRingLocked(lane);  // its next one goes to the back of the turn
+      }
+      SendControl(std::move(lane), std::move(p));
+    }
+  }
+
+  void SendControl(std::shared_ptr<ControlLane> lane, PendingControl p) {
+    std::weak_ptr<Shared> weak_self = self;
+    auto finished = std::make_shared<std::atomic<bool>>(false);
+    auto done = [weak_self, lane, key = p.key, deliver = p.deliver,
+                 finished](Result<ControlReply> result) {
+      if (finished->exchange(true)) return;  // Backend contract: once; be safe anyway
+      CachedAnswer a = result.ok() ? CachedAnswer{false, DumpJson(ControlReplyJson(*result)), {}}
+                                   : CachedAnswer{true, "",
+                                                  RpcError{ErrorCodeFor(result.status().code()),
+                                                           result.status().message()}};
+      auto shared = weak_self.lock();
+      if (shared) {
+        if (!key.empty()) shared->dedup.Finish(key, a);  // and its retries
+        std::lock_guard lock(shared->ctl_mu);
+        --lane->inflight;
+        --shared->ctl_inflight;
+        shared->MaybeRingLocked(lane);
+        shared->ctl_cv.notify_one();
+      }
+      deliver(a);
+    };
+    try {
+      backend->Control(std::move(p.request), done);
+    } catch (const std::exception& e) {
+      done(Status(Code::kInternal, std::string("backend threw: ") + e.what()));
+    }
+  }
 
   // Backend threads take this to turn a weak Connection into a strong one; Stop() sets
   // `dead` under it, after which no backend thread can hold a connection.
@@ -217,13 +346,22 @@ class Connection : public std::enable_shared_from_this<Connection> {
         strand_(std::move(strand)),
         socket_(std::move(socket)),
         drop_timer_(strand_),
+        line_timer_(strand_),
+        idle_timer_(strand_),
         id_(id),
-        peer_(peer) {}
+        peer_(peer),
+        lane_(std::make_shared<ControlLane>()) {}
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
 
   void Start() {
-    asio::post(strand_, [self = shared_from_this()] { self->ReadMore(); });
+    asio::post(strand_, [self = shared_from_this()] {
+      self->last_activity_ = SteadyClock::now();
+      if (self->shared_->options.idle_timeout_ms > 0) {
+        self->ArmIdle(std::chrono::milliseconds(self->shared_->options.idle_timeout_ms));
+      }
+      self->ReadMore();
+    });
   }
 
   // Thread: any. Closes the connection on its strand.
@@ -353,6 +491,81 @@ class Connection : public std::enable_shared_from_this<Connection> {
     asio::post(strand_, [self = shared_from_this()] { self->AfterDrop(); });
   }
 
+  // Strand. Tells the client why and closes it once that line is written (or after
+  // drop_grace_ms if it does not read).
+  void CloseWithError(const RpcError& e) {
+    {
+      std::lock_guard lock(out_mu_);
+      if (closed_ || dropping_) return;
+      dropping_ = true;
+      EnqueueLocked(EncodeError(json(nullptr), e), false);
+    }
+    shared_->timed_out_total++;
+    shared_->errors_total++;
+    AfterDrop();
+  }
+
+  // Strand. Bytes arrived: a line in progress ends at a '\n'; bytes after the last '\n'
+  // begin one, which must end within line_timeout_ms.
+  void NoteBytes(const char* p, size_t n) {
+    if (n == 0) return;
+    last_activity_ = SteadyClock::now();
+    const void* last_nl = ::memrchr(p, '\n', n);
+    if (last_nl != nullptr) {
+      partial_ = false;
+      ++line_gen_;
+      line_timer_.cancel();
+      if (static_cast<const char*>(last_nl) + 1 < p + n) StartLine();
+    } else if (!partial_) {
+      StartLine();
+    }
+  }
+
+  void StartLine() {
+    partial_ = true;
+    const int ms = shared_->options.line_timeout_ms;
+    if (ms <= 0) return;
+    const uint64_t gen = ++line_gen_;
+    line_timer_.expires_after(std::chrono::milliseconds(ms));
+    line_timer_.async_wait([self = shared_from_this(), gen, ms](const asio::error_code& ec) {
+      if (ec || gen != self->line_gen_ || !self->partial_) return;
+      self->CloseWithError(RpcError{kDeadlineExceeded,
+                                    "no complete request line within " + std::to_string(ms) +
+                                        " ms of its first byte (socket.line_timeout_ms); end each "
+                                        "request with \"\\n\"; closing the connection"});
+    });
+  }
+
+  void ArmIdle(std::chrono::milliseconds after) {
+    idle_timer_.expires_after(after);
+    idle_timer_.async_wait([self = shared_from_this()](const asio::error_code& ec) {
+      if (!ec) self->CheckIdle();
+    });
+  }
+
+  // Strand. Idle: no request being answered, no subscription, nothing unwritten, and no
+  // byte received or answer written for idle_timeout_ms.
+  void CheckIdle() {
+    if (closed_flag()) return;
+    const auto limit = std::chrono::milliseconds(shared_->options.idle_timeout_ms);
+    bool busy = inflight_ > 0 || !subs_.empty() || !pending_control_.empty();
+    {
+      std::lock_guard lock(out_mu_);
+      busy = busy || writing_ || !out_.empty() || dropping_;
+    }
+    const auto since = SteadyClock::now() - last_activity_;
+    if (!busy && since >= limit) {
+      return CloseWithError(RpcError{
+          kDeadlineExceeded,
+          "idle for " + std::to_string(shared_->options.idle_timeout_ms) +
+              " ms with no request and no subscription (socket.idle_timeout_ms); closing the "
+              "connection, reconnect when needed"});
+    }
+    ArmIdle(busy ? limit
+                 : std::chrono::duration_cast<std::chrono::milliseconds>(limit - since) +
+                       std::chrono::milliseconds(1));
+  }
+
   // Strand.
   void AfterDrop() {
     drop_timer_.expires_after(std::chrono::milliseconds(shared_->options.drop_grace_ms));
@@ -375,6 +588,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
         [self = shared_from_this()](const asio::error_code& ec, size_t n) {
           self->read_pending_ = false;
           self->inbuf_.insert(self->inbuf_.end(), self->rbuf_.data(), self->rbuf_.data() + n);
+          self->NoteBytes(self->rbuf_.data(), n);
           if (ec == asio::error::eof) {
             self->read_eof_ = true;  // answer what was sent, then close (MaybeClose)
           } else if (ec) {
@@ -533,16 +747,32 @@ class Connection : public std::enable_shared_from_this<Connection> {
         if (!j.is_object()) j = json{{"backend", std::move(j)}};
         j["protocol_version"] = kProtocolVersion;
         const ServerOptions& o = shared_->options;
+        size_t ctl_inflight = 0, ctl_waiting = 0;
+        {
+          std::lock_guard lock(shared_->ctl_mu);
+          ctl_inflight = shared_->ctl_inflight;
+          ctl_waiting = shared_->ctl_waiting;
+        }
         j["server"] = {{"clients", shared_->clients.load()},
                        {"subscribers", shared_->subscribers.load()},
                        {"requests_total", shared_->requests_total.load()},
                        {"errors_total", shared_->errors_total.load()},
                        {"dropped_subscribers", shared_->dropped_subscribers.load()},
+                       {"refused_total", shared_->refused_total.load()},
+                       {"timed_out_total", shared_->timed_out_total.load()},
+                       {"controls_in_flight", ctl_inflight},
+                       {"controls_queued", ctl_waiting},
                        {"limits",
                         {{"max_line_bytes", o.max_line_bytes},
                          {"max_depth", o.max_depth},
                          {"max_batch", o.max_batch},
                          {"max_clients", o.max_clients},
+                         {"reserved_clients", o.reserved_clients},
+                         {"max_inflight_per_client", o.max_inflight_per_client},
+                         {"max_control_inflight_per_client", o.max_control_inflight_per_client},
+                         {"max_control_inflight", o.max_control_inflight},
+                         {"line_timeout_ms", o.line_timeout_ms},
+                         {"idle_timeout_ms", o.idle_timeout_ms},
                          {"subscriber_queue", o.subscriber_queue},
                          {"max_range_limit", o.max_range_limit}}}};
         return answer(CachedAnswer{false, DumpJson(j), {}});
@@ -637,23 +867,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::string key;
     if (r.request_id) {
       key = *r.request_id;
+      // The method is part of the fingerprint: a request_id reused for another method or
+      // other params is refused (docs/protocol.md "Idempotency").
       std::string fingerprint = std::string(r.info->name) + " " + DumpJson(r.control_params);
       if (!shared_->dedup.Begin(key, fingerprint, deliver)) return;  // answered or joined
     }
-    std::weak_ptr<Shared> weak_shared = shared_;
-    auto done = [weak_shared, key, deliver](Result<ControlReply> result) {
-      CachedAnswer a = result.ok() ? CachedAnswer{false, DumpJson(ControlReplyJson(*result)), {}}
-                                   : FromStatus(result.status());
-      if (!key.empty()) {
-        if (auto shared = weak_shared.lock()) shared->dedup.Finish(key, a);  // and retries
-      }
-      deliver(a);
-    };
-    try {
-      shared_->backend->Control(std::move(req), done);
-    } catch (const std::exception& e) {
-      done(Status(Code::kInternal, std::string("backend threw: ") + e.what()));
-    }
+    // The control thread sends it to the backend in this connection's turn.
+    shared_->SubmitControl(lane_, PendingControl{std::move(req), std::move(key), deliver});
   }
 
   void Subscribe(const Request& r, const Answer& answer) {
@@ -758,6 +978,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       DoClose();
       return;
     }
+    last_activity_ = SteadyClock::now();
     PumpHistory();
     StartWrite();
     if (MaybeClose()) return;
@@ -801,9 +1022,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
       out_.clear();
     }
     UnsubscribeAll();
+    shared_->CloseLane(lane_);
     pending_control_.clear();  // their callbacks hold only weak references
     asio::error_code ignored;
     drop_timer_.cancel();
+    line_timer_.cancel();
+    idle_timer_.cancel();
     socket_.shutdown(stream_protocol::socket::shutdown_both, ignored);
     socket_.close(ignored);
     shared_->clients--;
@@ -816,8 +1040,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Strand strand_;
   stream_protocol::socket socket_;
   asio::steady_timer drop_timer_;
+  asio::steady_timer line_timer_;  // line_timeout_ms of the line in progress
+  asio::steady_timer idle_timer_;  // idle_timeout_ms
   const uint64_t id_;
   const PeerCred peer_;
+  const std::shared_ptr<ControlLane> lane_;  // this connection's control requests
 
   // Strand only.
   std::array<char, kReadChunk> rbuf_;  // the pending read's buffer
@@ -827,7 +1054,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool read_pending_ = false;
   bool read_eof_ = false;
   bool processing_ = false;  // inside ProcessInput (answers must not re-enter it)
-  size_t inflight_ = 0;      // lines whose reply is not yet queued
+  bool partial_ = false;     // bytes of an unfinished line have arrived
+  uint64_t line_gen_ = 0;    // invalidates a line timer whose line has ended
+  SteadyClock::time_point last_activity_ = SteadyClock::now();  // last byte in or answer out
+  size_t inflight_ = 0;  // lines whose reply is not yet queued
   uint64_t next_token_ = 1;
   std::map<uint64_t, Answer> pending_control_;
   std::map<SubscriptionId, std::shared_ptr<SubscriberSink>> subs_;
@@ -949,6 +1179,7 @@ class Server::Impl {
     for (int i = 0; i < std::max(1, shared_->options.threads); ++i) {
       threads_.emplace_back([this] { io_.run(); });
     }
+    control_thread_ = std::thread([s = shared_] { s->ControlLoop(); });
   }
 
   void Accept() {
@@ -968,19 +1199,6 @@ class Server::Impl {
 
   void OnAccept(Strand strand, stream_protocol::socket sock) {
     Shared& s = *shared_;
-    if (s.clients.load() >= s.options.max_clients) {
-      s.refused_total++;
-      std::string line =
-          EncodeError(json(nullptr),
-                      RpcError{kLimitExceeded,
-                               "too many clients: " + std::to_string(s.options.max_clients) +
-                                   " connected (socket.max_clients)"}) +
-          "\n";
-      asio::error_code ignored;
-      asio::write(sock, asio::buffer(line), ignored);  // fits an empty socket buffer
-      sock.close(ignored);
-      return;
-    }
     PeerCred peer;
     ucred cred{};
     socklen_t len = sizeof(cred);
@@ -990,6 +1208,29 @@ class Server::Impl {
       peer.pid = cred.pid;
     } else {
       peer.uid = static_cast<uid_t>(-1);  // unknown: never allowed to control
+    }
+    // The last reserved_clients slots are kept for uids that may call control methods, so
+    // the operator always gets in (docs/protocol.md "Limits and configuration").
+    const size_t clients = s.clients.load();
+    const size_t max = s.options.max_clients;
+    std::string refusal;
+    if (clients >= max) {
+      refusal = "too many clients: " + std::to_string(max) + " connected (socket.max_clients)";
+    } else if (clients + s.options.reserved_clients >= max && !s.UidAllowed(peer.uid)) {
+      refusal = "too many clients: " + std::to_string(clients) + " connected; the last " +
+                std::to_string(s.options.reserved_clients) + " of socket.max_clients (" +
+                std::to_string(max) +
+                ") are reserved for uids allowed to control (socket.reserved_clients), and "
+                "peer uid " +
+                std::to_string(peer.uid) + " is not one";
+    }
+    if (!refusal.empty()) {
+      s.refused_total++;
+      std::string line = EncodeError(json(nullptr), RpcError{kLimitExceeded, refusal}) + "\n";
+      asio::error_code ignored;
+      asio::write(sock, asio::buffer(line), ignored);  // fits an empty socket buffer
+      sock.close(ignored);
+      return;
     }
     s.clients++;
     s.accepted_total++;
@@ -1036,6 +1277,13 @@ class Server::Impl {
     for (auto& t : threads_) t.join();
     threads_.clear();
     {
+      std::lock_guard lock(shared_->ctl_mu);
+      shared_->ctl_stop = true;
+      shared_->ring.clear();
+    }
+    shared_->ctl_cv.notify_all();
+    if (control_thread_.joinable()) control_thread_.join();
+    {
       std::lock_guard lock(shared_->conns_mu);
       for (auto& [id, c] : shared_->conns) conns.push_back(c);
       shared_->conns.clear();
@@ -1055,6 +1303,7 @@ class Server::Impl {
   asio::io_context io_;  // before acceptor_: destroyed after every socket
   stream_protocol::acceptor acceptor_;
   std::vector<std::thread> threads_;
+  std::thread control_thread_;  // Shared::ControlLoop
   ino_t inode_ = 0;
   dev_t dev_ = 0;
   bool stopped_ = false;
@@ -1073,10 +1322,22 @@ Result<std::unique_ptr<Server>> Server::Start(ServerOptions options, Backend* ba
   }
   if (options.max_line_bytes == 0 || options.max_batch == 0 || options.max_clients == 0 ||
       options.subscriber_queue == 0 || options.max_range_limit == 0 ||
-      options.max_inflight_per_client == 0 || options.max_depth == 0) {
+      options.max_inflight_per_client == 0 || options.max_depth == 0 ||
+      options.max_control_inflight_per_client == 0 || options.max_control_inflight == 0) {
     return InvalidArgument("socket: every limit must be at least 1");
   }
+  if (options.reserved_clients >= options.max_clients) {
+    return InvalidArgument("socket.reserved_clients (" + std::to_string(options.reserved_clients) +
+                           ") must be below socket.max_clients (" +
+                           std::to_string(options.max_clients) + ")");
+  }
+  if (options.line_timeout_ms < 0 || options.idle_timeout_ms < 0 || options.drop_grace_ms < 0) {
+    return InvalidArgument(
+        "socket: line_timeout_ms, idle_timeout_ms and drop_grace_ms must not "
+        "be negative (0 turns the two timeouts off)");
+  }
   auto shared = std::make_shared<Shared>(std::move(options), backend);
+  shared->self = shared;
   shared->limits.max_line_bytes = shared->options.max_line_bytes;
   shared->limits.max_depth = shared->options.max_depth;
   shared->limits.max_batch = shared->options.max_batch;
@@ -1103,6 +1364,12 @@ ServerStats Server::stats() const {
   st.requests_total = s.requests_total.load();
   st.errors_total = s.errors_total.load();
   st.dropped_subscribers = s.dropped_subscribers.load();
+  st.timed_out_total = s.timed_out_total.load();
+  {
+    std::lock_guard lock(impl_->shared_->ctl_mu);
+    st.controls_in_flight = impl_->shared_->ctl_inflight;
+    st.controls_queued = impl_->shared_->ctl_waiting;
+  }
   return st;
 }
 

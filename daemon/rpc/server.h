@@ -1,8 +1,11 @@
 // daemon/rpc/server.h — hrcd's JSON-RPC 2.0 server on a Unix domain socket.
 //
 // One message per line (docs/protocol.md "Framing"), standalone asio on a small thread pool.
-// The server owns framing, limits, peer-credential checks, the request_id cache and the
-// per-subscriber queues; every answer comes from the Backend (daemon/rpc/backend.h).
+// The server owns framing, limits, timeouts, peer-credential checks, the request_id cache,
+// the fair turn of control requests and the per-subscriber queues; every answer comes from
+// the Backend (daemon/rpc/backend.h). Backend::Control is called only from the server's
+// own control thread, never from a socket thread, so a backend that waits in Control (the
+// core does when its queue is full) cannot delay any read.
 // Bad input of any kind gets a JSON-RPC error and the server keeps serving.
 #pragma once
 
@@ -41,9 +44,27 @@ struct ServerOptions {
   size_t max_batch = 64;
   // Most connected clients; one more is answered kLimitExceeded and closed. Default: 256.
   size_t max_clients = 256;
+  // The last `reserved_clients` of the max_clients slots are given only to peers whose uid
+  // may call control methods (allowed_uids, read with SO_PEERCRED at accept), so clients of
+  // other uids cannot lock the operator out. Must be below max_clients. Default: 8.
+  size_t reserved_clients = 8;
   // Most requests of one connection being answered at once (reading pauses beyond).
   // Default: 64.
   size_t max_inflight_per_client = 64;
+  // Most control requests of one connection handed to the backend and not yet answered; the
+  // connection's further control requests wait their turn, which goes round the connections
+  // (docs/protocol.md "Limits and configuration"). Default: 8.
+  size_t max_control_inflight_per_client = 8;
+  // Most control requests of all connections handed to the backend and not yet answered.
+  // Keep it below the core's queue.bound so a flood never fills the core's queue.
+  // Default: 1024.
+  size_t max_control_inflight = 1024;
+  // A request line must end within this many ms of its first byte; else the client gets a
+  // kDeadlineExceeded error line and is closed. 0 = no limit. Default: 10000.
+  int line_timeout_ms = 10000;
+  // A connection with no request, no subscription and nothing in flight for this many ms
+  // gets a kDeadlineExceeded error line and is closed. 0 = never. Default: 300000 (5 min).
+  int idle_timeout_ms = 300000;
   // Notifications queued for one subscriber and not yet written to its socket; one more
   // and it gets a final events.dropped notification and is disconnected. Default: 1024.
   size_t subscriber_queue = 1024;
@@ -63,7 +84,10 @@ struct ServerStats {
   uint64_t clients = 0;              // connected now
   uint64_t subscribers = 0;          // active subscriptions now
   uint64_t accepted_total = 0;       // connections accepted
-  uint64_t refused_total = 0;        // connections refused for max_clients
+  uint64_t refused_total = 0;        // connections refused for max_clients / reserved_clients
+  uint64_t timed_out_total = 0;      // connections closed for line_timeout_ms / idle_timeout_ms
+  uint64_t controls_in_flight = 0;   // control requests at the backend now
+  uint64_t controls_queued = 0;      // control requests waiting for their turn now
   uint64_t requests_total = 0;       // requests answered (batch members counted each)
   uint64_t errors_total = 0;         // error responses sent
   uint64_t dropped_subscribers = 0;  // slow subscribers dropped

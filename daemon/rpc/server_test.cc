@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <condition_variable>
@@ -83,6 +84,13 @@ class FakeBackend : public Backend {
     std::unique_lock lock(mu_);
     ++control_calls_;
     last_control_ = req;
+    if (block_) {
+      // Like the core when its queue is full (daemon/core/core.cc, Enqueue): Control waits.
+      ++blocked_;
+      cv_.notify_all();
+      cv_.wait(lock, [&] { return !block_; });
+      --blocked_;
+    }
     if (defer_) {
       deferred_.push_back({std::move(req), std::move(done)});
       cv_.notify_all();
@@ -106,6 +114,25 @@ class FakeBackend : public Backend {
   void WaitDeferred(size_t n) {
     std::unique_lock lock(mu_);
     cv_.wait(lock, [&] { return deferred_.size() >= n; });
+  }
+  // The i-th control request waiting in defer mode.
+  ControlRequest deferred_at(size_t i) {
+    std::lock_guard lock(mu_);
+    return deferred_.at(i).first;
+  }
+  size_t deferred_count() {
+    std::lock_guard lock(mu_);
+    return deferred_.size();
+  }
+  // Block mode: Control() itself waits until set_block(false).
+  void set_block(bool b) {
+    std::lock_guard lock(mu_);
+    block_ = b;
+    cv_.notify_all();
+  }
+  void WaitBlocked(int n) {
+    std::unique_lock lock(mu_);
+    cv_.wait(lock, [&] { return blocked_ >= n; });
   }
   // Answers the deferred control requests from this (the test's) thread.
   void ReleaseControls() {
@@ -172,6 +199,8 @@ class FakeBackend : public Backend {
   int control_calls_ = 0;
   ControlRequest last_control_;
   bool defer_ = false;
+  bool block_ = false;
+  int blocked_ = 0;
   std::vector<std::pair<ControlRequest, ControlDone>> deferred_;
 };
 
@@ -352,6 +381,10 @@ TEST_F(ServerTest, MalformedCorpusAnsweredWhileAnotherClientIsServed) {
       {R"({"jsonrpc":"2.0","id":1,"method":"allocation.decisions"})", kMethodNotFound, "reserved"},
       {R"({"id":1,"method":"state.get"})", kInvalidRequest, "jsonrpc"},
       {"[1,1,1,1,1,1,1,1,1]", kInvalidRequest, "batch of 9 requests exceeds the limit of 8"},
+      // Issue 9, defect 4: the last "method" once won and this appended a human signal.
+      {R"({"jsonrpc":"2.0","id":1,"method":"daemon.status","method":"human.signal",)"
+       R"("params":{"name":"task_done"}})",
+       kInvalidRequest, "duplicate key \"method\" in the request object"},
   };
   for (const Case& c : cases) {
     json reply = Parse(bad->CallRaw(c.line));
@@ -400,6 +433,7 @@ TEST_F(ServerTest, TwoHundredConcurrentClients) {
 
 TEST_F(ServerTest, ClientsBeyondTheLimitAreToldAndClosed) {
   options_.max_clients = 2;
+  options_.reserved_clients = 0;
   StartServer();
   auto a = Connect(), b = Connect();
   ASSERT_TRUE(a && b);
@@ -637,6 +671,190 @@ TEST_F(ServerTest, SocketFileModeAndStaleOrLiveSocket) {
   ASSERT_FALSE(third.ok());
   EXPECT_NE(third.status().message().find("not a socket"), std::string::npos);
   EXPECT_EQ(::access(options_.path.c_str(), F_OK), 0);
+}
+
+// ---- issue 9, defect 5: nobody can hold the socket for ever ------------------------------
+
+// 256 connections of a uid that may not control, each with half a line, fill every slot but
+// the reserved ones; the operator's uid still gets in and is answered. Needs root (to
+// connect as another uid); skipped otherwise.
+TEST_F(ServerTest, HalfLineCrowdCannotLockOutAnAllowedUid) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another uid (setuid)";
+  constexpr uid_t kNobody = 65534;
+  options_.line_timeout_ms = 600000;  // only the reserved slots are under test here
+  options_.mode = 0666;
+  ASSERT_EQ(::chmod(dir_.c_str(), 0755), 0);
+  StartServer();
+  ASSERT_EQ(options_.max_clients, 256u);
+  ASSERT_EQ(options_.reserved_clients, 8u);
+  int go[2];
+  ASSERT_EQ(::pipe(go), 0);
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    // Child: only system calls from here on.
+    ::close(go[1]);
+    if (::setgid(kNobody) != 0 || ::setuid(kNobody) != 0) ::_exit(2);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, options_.path.c_str(), sizeof(addr.sun_path) - 1);
+    static const char kHalf[] = "{\"jsonrpc\":\"2.0\",\"id\":1,\"meth";
+    for (int i = 0; i < 256; ++i) {
+      int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+      if (fd < 0 || ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+        ::_exit(3);
+      }
+      (void)!::write(fd, kHalf, sizeof(kHalf) - 1);
+    }
+    char c;
+    (void)!::read(go[0], &c, 1);  // until the parent is done
+    ::_exit(0);
+  }
+  ::close(go[0]);
+  // Wait until the server has decided on all 256 (accepted or refused).
+  for (;;) {
+    ServerStats st = server_->stats();
+    if (st.accepted_total + st.refused_total >= 256) break;
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, WNOHANG), 0) << "child exited early: " << status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  auto op = Client::Connect(options_.path, std::chrono::milliseconds(20000));
+  ASSERT_TRUE(op.ok()) << op.status().ToString();
+  auto st = (*op)->Call("daemon.status");
+  ASSERT_TRUE(st.ok()) << "the operator was locked out: " << st.status().ToString();
+  EXPECT_EQ((*st)["server"]["clients"], 256 - 8 + 1);
+  EXPECT_EQ(server_->stats().refused_total, 8u);
+  EXPECT_EQ((*st)["server"]["limits"]["reserved_clients"], 8);
+  ::close(go[1]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+}
+
+// A line that does not end within line_timeout_ms of its first byte: the client is told why
+// and closed; a client whose lines do end is not.
+TEST_F(ServerTest, AHalfLineIsClosedAfterTheLineTimeout) {
+  options_.line_timeout_ms = 200;
+  StartServer();
+  auto slow = Client::Connect(options_.path, std::chrono::milliseconds(20000));
+  ASSERT_TRUE(slow.ok());
+  ASSERT_TRUE((*slow)->Call("daemon.status").ok());
+  ASSERT_TRUE((*slow)->socket().WriteAll(R"({"jsonrpc":"2.0","id":1,"meth)").ok());
+  auto told = (*slow)->socket().ReadLine();
+  ASSERT_TRUE(told.ok()) << "not told: " << told.status().ToString();
+  json e = json::parse(*told);
+  EXPECT_EQ(e["error"]["code"], kDeadlineExceeded);
+  EXPECT_NE(e["error"]["message"].get<std::string>().find("socket.line_timeout_ms"),
+            std::string::npos)
+      << *told;
+  auto eof = (*slow)->socket().ReadLine();
+  EXPECT_FALSE(eof.ok());
+  EXPECT_EQ(eof.status().code(), Code::kUnavailable) << eof.status().ToString();  // closed
+  EXPECT_EQ(server_->stats().timed_out_total, 1u);
+  // Complete lines, however many, never trip it.
+  auto good = Connect();
+  ASSERT_TRUE(good);
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(good->Call("state.get").ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(server_->stats().timed_out_total, 1u);
+}
+
+// A connection with nothing going on is closed after idle_timeout_ms, with a reason; a
+// subscriber that has nothing to read is not idle.
+TEST_F(ServerTest, AnIdleConnectionIsClosedButASubscriberIsNot) {
+  options_.idle_timeout_ms = 200;
+  StartServer();
+  auto sub = Client::Connect(options_.path, std::chrono::milliseconds(20000));
+  ASSERT_TRUE(sub.ok());
+  ASSERT_TRUE((*sub)->Call("events.subscribe").ok());
+  auto idle = Client::Connect(options_.path, std::chrono::milliseconds(20000));
+  ASSERT_TRUE(idle.ok());
+  ASSERT_TRUE((*idle)->Call("daemon.status").ok());
+  auto told = (*idle)->socket().ReadLine();
+  ASSERT_TRUE(told.ok()) << "not told: " << told.status().ToString();
+  json e = json::parse(*told);
+  EXPECT_EQ(e["error"]["code"], kDeadlineExceeded);
+  EXPECT_NE(e["error"]["message"].get<std::string>().find("socket.idle_timeout_ms"),
+            std::string::npos)
+      << *told;
+  EXPECT_FALSE((*idle)->socket().ReadLine().ok());  // closed
+  // The subscriber has been quiet as long as the idle one, and is still served.
+  backend_.Publish();
+  auto n = (*sub)->NextNotification();
+  ASSERT_TRUE(n.ok()) << n.status().ToString();
+  EXPECT_EQ((*n)["params"]["event"]["seq"], 1);
+  EXPECT_EQ(server_->stats().timed_out_total, 1u);
+}
+
+// ---- issue 9, defect 6: a control flood does not starve readers ---------------------------
+
+// A backend whose Control() waits (as the core's does while its queue is full) must not
+// take a socket thread with it: daemon.status is answered meanwhile, even on one thread.
+TEST_F(ServerTest, AControlThatWaitsInTheBackendDoesNotDelayReads) {
+  options_.threads = 1;
+  StartServer();
+  backend_.set_block(true);
+  auto ctl = Connect();
+  ASSERT_TRUE(ctl);
+  ASSERT_TRUE(ctl->socket()
+                  .WriteAll(R"({"jsonrpc":"2.0","id":1,"method":"human.signal",)"
+                            R"("params":{"name":"done"}})"
+                            "\n")
+                  .ok());
+  backend_.WaitBlocked(1);
+  auto reader = Client::Connect(options_.path, std::chrono::milliseconds(20000));
+  ASSERT_TRUE(reader.ok());
+  auto st = (*reader)->Call("daemon.status");
+  EXPECT_TRUE(st.ok()) << "a read waited behind a control: " << st.status().ToString();
+  backend_.set_block(false);
+  json r = Parse(ctl->socket().ReadLine());
+  EXPECT_EQ(r["result"]["outcome"], "accepted");
+}
+
+// One connection with many controls in flight gets max_control_inflight_per_client of them
+// to the backend at a time; another connection's control goes next, not after all of them.
+TEST_F(ServerTest, ControlsOfOneConnectionCannotMonopoliseTheBackend) {
+  options_.max_control_inflight_per_client = 4;
+  StartServer();
+  backend_.set_defer(true);
+  auto flood = Connect(), other = Connect();
+  ASSERT_TRUE(flood && other);
+  other->socket().SetTimeout(std::chrono::milliseconds(20000));
+  std::string lines;
+  for (int i = 0; i < 20; ++i) {
+    lines += R"({"jsonrpc":"2.0","id":)" + std::to_string(i) +
+             R"(,"method":"human.signal","params":{"name":"done","request_id":"f-)" +
+             std::to_string(i) + "\"}}\n";
+  }
+  ASSERT_TRUE(flood->socket().WriteAll(lines).ok());
+  backend_.WaitDeferred(4);
+  ASSERT_TRUE(other->socket()
+                  .WriteAll(R"({"jsonrpc":"2.0","id":"o","method":"cell.pause",)"
+                            R"("params":{"request_id":"o-1"}})"
+                            "\n")
+                  .ok());
+  backend_.WaitDeferred(5);
+  EXPECT_EQ(backend_.deferred_at(4).request_id, "o-1")
+      << "the other connection's control waited behind the flood";
+  for (size_t i = 0; i < 4; ++i)
+    EXPECT_EQ(backend_.deferred_at(i).request_id, "f-" + std::to_string(i));
+  EXPECT_EQ(backend_.deferred_count(), 5u);  // the flood's fifth waits for its turn
+  EXPECT_EQ(server_->stats().controls_in_flight, 5u);
+  // Let everything through: all 21 are answered, each connection's in its own order.
+  backend_.set_defer(false);
+  backend_.ReleaseControls();
+  flood->socket().SetTimeout(std::chrono::milliseconds(20000));
+  for (int i = 0; i < 20; ++i) {
+    json r = Parse(flood->socket().ReadLine());
+    EXPECT_EQ(r["id"], i);
+    EXPECT_EQ(r["result"]["outcome"], "accepted");
+  }
+  json o = Parse(other->socket().ReadLine());
+  EXPECT_EQ(o["result"]["outcome"], "accepted");
+  EXPECT_EQ(backend_.control_calls(), 21);
 }
 
 }  // namespace

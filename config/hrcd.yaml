@@ -3,9 +3,24 @@
 # This one runs the table cell with the script world from a build in build/;
 # tests and scripts/demo-job override data_dir, socket and plugin dirs.
 data_dir: ../build/hrcd-data      # Default: /var/lib/hrcd
-socket:
+socket:                           # docs/protocol.md "Limits and configuration"
   path: ../build/hrcd-data/hrcd.sock   # Default: <data_dir>/hrcd.sock
   mode: "0660"                    # Default: 0660
+  max_line_bytes: 1048576         # longest request line. Default: 1048576 (1 MiB)
+  max_depth: 64                   # deepest array/object nesting. Default: 64
+  max_batch: 64                   # requests in one batch. Default: 64
+  max_clients: 256                # connected clients. Default: 256
+  reserved_clients: 8             # last slots of max_clients kept for control_uids. Default: 8
+  max_inflight_per_client: 64     # lines of one connection being answered. Default: 64
+  max_control_inflight_per_client: 8  # its control requests at the core at once. Default: 8
+  max_control_inflight: 1024      # all control requests at the core (< queue.bound). Default: 1024
+  subscriber_queue: 1024          # unwritten notifications before a drop. Default: 1024
+  drop_grace_ms: 2000             # a dropped subscriber's time to read the notice. Default: 2000
+  max_range_limit: 1000           # largest events.range limit. Default: 1000
+  dedup_entries: 4096             # answered request_ids the server remembers. Default: 4096
+  threads: 2                      # socket threads. Default: 2
+  line_timeout_ms: 10000          # a line must end this soon after its first byte (0 = off). Default: 10000
+  idle_timeout_ms: 300000         # close a connection idle this long (0 = never). Default: 300000
 control_uids: []                  # Default: [] = the daemon's own uid and root
 durability: always                # always | batch | none. Default: always
 snapshot:

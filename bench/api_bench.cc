@@ -21,7 +21,8 @@
 // the core's work per control (HRC_API_BENCH_CORE_RATE controls/s, default 2000: the rate
 // issue 9 measured on the real daemon under this load), so the flood saturates it as it did.
 // HRC_API_BENCH_FLOOD_SOCKET=PATH aims that row at a running hrcd instead (its signal:
-// HRC_API_BENCH_SIGNAL, default task_done, the crusher cell's).
+// HRC_API_BENCH_SIGNAL, default task_done, the crusher cell's; HRC_API_BENCH_FLOOD_METHOD=
+// cell.pause floods with cell.pause {reason, request_id} instead, for a cell without signals).
 #include <benchmark/benchmark.h>
 #include <poll.h>
 #include <signal.h>
@@ -352,6 +353,7 @@ struct FloodResult {
   uint64_t acks = 0, errors = 0, refused_connections = 0;
   double seconds = 0;
   std::string note;
+  std::string target, method;  // what was flooded, for the summary
 };
 FloodResult g_flood;
 bool g_flood_ran = false;
@@ -381,10 +383,13 @@ void Flood(std::vector<int> fds, int first_conn, const std::string& signal, std:
     std::string out;
     for (int k = 0; k < n; ++k) {
       uint64_t id = c.next_id++;
+      const std::string rid =
+          "flood-" + std::to_string(first_conn + (&c - conns.data())) + "-" + std::to_string(id);
       out += "{\"jsonrpc\":\"2.0\",\"id\":" + std::to_string(id) +
-             ",\"method\":\"human.signal\",\"params\":{\"name\":\"" + signal +
-             "\",\"request_id\":\"flood-" + std::to_string(first_conn + (&c - conns.data())) + "-" +
-             std::to_string(id) + "\"}}\n";
+             (signal == "cell.pause"
+                  ? std::string(",\"method\":\"cell.pause\",\"params\":{\"reason\":\"flood\",")
+                  : ",\"method\":\"human.signal\",\"params\":{\"name\":\"" + signal + "\",") +
+             "\"request_id\":\"" + rid + "\"}}\n";
       c.sent[id] = Clock::now();
     }
     size_t off = 0;
@@ -455,8 +460,13 @@ void BM_StatusUnderControlFlood(benchmark::State& state) {
   const char* ext = std::getenv("HRC_API_BENCH_FLOOD_SOCKET");
   const std::string path = ext && *ext ? ext : g_env->hrcd_socket;
   const char* sig = std::getenv("HRC_API_BENCH_SIGNAL");
-  const std::string signal = sig && *sig ? sig : "task_done";
+  const char* method = std::getenv("HRC_API_BENCH_FLOOD_METHOD");
+  const std::string signal = method && std::string(method) == "cell.pause" ? "cell.pause"
+                             : sig && *sig                                 ? sig
+                                                                           : "task_done";
   FloodResult res;
+  res.target = ext && *ext ? "hrcd at " + path : "in-process server, core-like fake backend";
+  res.method = signal == "cell.pause" ? "cell.pause" : "human.signal " + signal;
   std::mutex res_mu;
   for (auto _ : state) {
     std::vector<int> fds;
@@ -520,11 +530,42 @@ void BM_StatusUnderControlFlood(benchmark::State& state) {
   g_flood_ran = true;
 }
 
+// ---- parsing cost (issue 9, defect 4: duplicate keys are refused while parsing) ----
+
+// The server's whole parse of one request line (rpc::ParseMessage: depth pre-scan, the
+// duplicate-refusing SAX build, envelope and params checks) against the plain
+// nlohmann::json::parse of the same bytes, which is all the parser did before it refused
+// duplicate keys (plus the same checks); the ratio bounds what refusing them costs.
+const char* kParseLines[] = {
+    R"({"jsonrpc":"2.0","id":1,"method":"daemon.status"})",
+    R"({"jsonrpc":"2.0","id":17,"method":"human.signal","params":{"name":"task_done",)"
+    R"("args":{"leg":2,"pose":[0.41,0.2,0.75],"by":"worker"},"request_id":"op-1234-5678"}})",
+};
+
+void BM_Parse(benchmark::State& state, bool full, int which) {
+  const std::string_view line = kParseLines[which];
+  hrc::rpc::ParseLimits limits;
+  for (auto _ : state) {
+    if (full) {
+      hrc::rpc::ParsedMessage m = hrc::rpc::ParseMessage(line, limits);
+      benchmark::DoNotOptimize(m);
+    } else {
+      json j = json::parse(line.begin(), line.end());
+      benchmark::DoNotOptimize(j);
+    }
+  }
+}
+std::map<std::string, double> g_parse_ns;  // run name -> ns per parse
+
 // Captures req/s per run for the summary.
 class Reporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
+      if (r.run_name.function_name.rfind("parse/", 0) == 0 && !r.error_occurred) {
+        std::lock_guard lock(g_mu);
+        g_parse_ns[r.run_name.function_name] = r.GetAdjustedRealTime();
+      }
       auto it = r.counters.find("req/s");
       if (it == r.counters.end() || r.error_occurred) continue;
       std::string n = r.run_name.function_name + " x" + std::to_string(r.threads);
@@ -583,6 +624,11 @@ int main(int argc, char** argv) {
       }
     }
   }
+  for (int which : {0, 1}) {
+    const std::string w = which == 0 ? "daemon.status" : "human.signal";
+    benchmark::RegisterBenchmark(("parse/json::parse/" + w).c_str(), BM_Parse, false, which);
+    benchmark::RegisterBenchmark(("parse/ParseMessage/" + w).c_str(), BM_Parse, true, which);
+  }
   benchmark::RegisterBenchmark("hrcd/daemon.status_under_control_flood", BM_StatusUnderControlFlood)
       ->Iterations(1)
       ->UseRealTime()
@@ -608,16 +654,25 @@ int main(int argc, char** argv) {
       }
     }
   }
+  for (const char* w : {"daemon.status", "human.signal"}) {
+    double base = g_parse_ns[std::string("parse/json::parse/") + w];
+    double ours = g_parse_ns[std::string("parse/ParseMessage/") + w];
+    if (base > 0 && ours > 0) {
+      std::printf("parse %-22s json::parse %7.0f ns, ParseMessage %7.0f ns: %.2fx\n", w, base, ours,
+                  ours / base);
+    }
+  }
   if (g_flood_ran) {
     const FloodResult& f = g_flood;
     double quiet_p99 = Percentile(g_lat["hrcd daemon.status x1"], 0.99);
     double p99 = Percentile(f.status_ns, 0.99);
     std::printf(
-        "\ncontrol flood: %d connections x %d human.signal in flight, %.1f s: %llu acks "
+        "\ncontrol flood (%s): %d connections x %d %s in flight, %.1f s: %llu acks "
         "(%.0f/s), %llu errors, ack p50 %.1f ms p99 %.1f ms\n",
-        kFloodConnections, kFloodInflight, f.seconds, static_cast<unsigned long long>(f.acks),
-        f.acks / std::max(f.seconds, 1e-9), static_cast<unsigned long long>(f.errors),
-        Percentile(f.ack_ns, 0.50) / 1000.0, Percentile(f.ack_ns, 0.99) / 1000.0);
+        f.target.c_str(), kFloodConnections, kFloodInflight, f.method.c_str(), f.seconds,
+        static_cast<unsigned long long>(f.acks), f.acks / std::max(f.seconds, 1e-9),
+        static_cast<unsigned long long>(f.errors), Percentile(f.ack_ns, 0.50) / 1000.0,
+        Percentile(f.ack_ns, 0.99) / 1000.0);
     std::printf(
         "%-28s %12zu %10.1f %10.1f   p99 %.1f ms (goal <= 50 ms: %s), max %.1f ms, %d timed "
         "out (10 s); quiet p99 %.1f us\n",

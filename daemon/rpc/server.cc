@@ -206,13 +206,24 @@ struct Shared {
     }
   }
 
-  // Any thread. Queues `p` on its connection's lane.
+  // Any thread. Queues `p` on its connection's lane; when the connection or the server is
+  // going away it is answered at once with an error instead (nothing was appended).
   void SubmitControl(const std::shared_ptr<ControlLane>& lane, PendingControl p) {
-    std::lock_guard lock(ctl_mu);
-    if (ctl_stop || lane->closed) return;  // the connection or server is going away
-    lane->waiting.push_back(std::move(p));
-    ++ctl_waiting;
-    MaybeRingLocked(lane);
+    {
+      std::lock_guard lock(ctl_mu);
+      if (!ctl_stop && !lane->closed) {
+        lane->waiting.push_back(std::move(p));
+        ++ctl_waiting;
+        MaybeRingLocked(lane);
+        return;
+      }
+    }
+    CachedAnswer a{true, "",
+                   RpcError{kShuttingDown,
+                            "the server is closing this connection; "
+                            "nothing was appended, retry"}};
+    if (!p.key.empty()) dedup.Finish(p.key, a);
+    p.deliver(a);
   }
 
   // The connection closed: its waiting requests are never sent. A request_id among them is

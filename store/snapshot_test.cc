@@ -111,6 +111,30 @@ TEST(Snapshot, Test11_CrashAtEachStepFallsBackOrFindsTheNewOne) {
   EXPECT_TRUE(completed) << "WriteSnapshot never finished within 50 operations";
 }
 
+// Issue 9, defect 8: a snapshot is durable evidence that its seq was reached (a later
+// open refuses a log that ends before it), so with policy `none` writing one first syncs
+// the records it covers: a power loss after it never leaves it beyond the log's end.
+TEST(Snapshot, PolicyNoneSyncsTheRecordsASnapshotCovers) {
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    MemFileSystem fs;
+    ASSERT_TRUE(fs.MkDir("/d").ok());
+    Options o = SmallOptions("/d", &fs);
+    o.durability = Durability::kNone;
+    {
+      auto s = Store::Open(o);
+      ASSERT_TRUE(s.ok());
+      AppendN(s->get(), 40, 10);
+      ASSERT_TRUE((*s)->WriteSnapshot(Make("key", 40, 's')).ok());
+      fs.CrashAfter(0);  // the power goes before the store's own shutdown sync
+    }
+    fs.PowerLoss(seed);
+    auto s = Store::Open(o);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    EXPECT_EQ((*s)->last_seq(), 40u);
+  }
+}
+
 // Issue 2, test 11b: a corrupt newest snapshot: falls back to the older one.
 TEST(Snapshot, Test11_CorruptNewestFallsBack) {
   MemFileSystem fs;

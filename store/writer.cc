@@ -23,7 +23,6 @@ Writer::Writer(FileSystem* fs, std::string wal_dir, const Options& options, Writ
   tail_capacity_ = start.tail_capacity;
   last_seq_ = synced_ = start.last_seq;
   durable_.store(start.last_seq);
-  unhealthy_.store(start.health.state != HealthState::kOk);
   chain_ = start.last_chain;
   health_ = start.health;
   segments_ = std::move(start.segments);
@@ -45,7 +44,6 @@ void Writer::Fail(Status s) {
   health_.state = HealthState::kFailed;
   health_.status = DataLoss("store failed, nothing after seq " + std::to_string(durable_) +
                             " is acknowledged; the next open recovers: " + s.ToString());
-  unhealthy_.store(true);
   durable_cv_.notify_all();
   space_cv_.notify_all();
 }
@@ -239,7 +237,6 @@ void Writer::Run() {
         health_.status =
             ResourceExhausted(err.message() + "; appends after seq " + std::to_string(durable_) +
                               " are refused, reads are served; free space and restart");
-        unhealthy_.store(true);
         chunks_.clear();
         pending_bytes_ = 0;
         durable_cv_.notify_all();

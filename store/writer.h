@@ -108,7 +108,6 @@ class Writer {
   uint32_t chain_ = 0;                  // GUARDED_BY(mu_)
   // Written under mu_; read without it (WaitDurable's fast path, durable_seq()).
   std::atomic<uint64_t> durable_{0};
-  std::atomic<bool> unhealthy_{false};      // health_.state != kOk, for waiters off the mutex
   Gate gates_[2];                           // gate of writer pass g: gates_[g % 2]
   uint64_t gen_ = 0;                        // GUARDED_BY(mu_) writer passes begun
   bool in_pass_ = false;                    // GUARDED_BY(mu_) a pass has taken work, not ended

@@ -1130,7 +1130,8 @@ bool SubscriberSink::TryFinishHistory(uint64_t last_history_seq) {
 
 class Server::Impl {
  public:
-  explicit Impl(std::shared_ptr<Shared> s) : shared_(std::move(s)), acceptor_(io_) {}
+  explicit Impl(std::shared_ptr<Shared> s)
+      : shared_(std::move(s)), accept_strand_(asio::make_strand(io_)), acceptor_(io_) {}
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
   ~Impl() { Stop(); }
@@ -1195,8 +1196,10 @@ class Server::Impl {
 
   void Accept() {
     Strand strand = asio::make_strand(io_);
+    // The completion runs on accept_strand_, where Stop() also closes the acceptor.
     acceptor_.async_accept(
-        strand, [this, strand](const asio::error_code& ec, stream_protocol::socket sock) {
+        strand, asio::bind_executor(accept_strand_, [this, strand](const asio::error_code& ec,
+                                                                   stream_protocol::socket sock) {
           if (!acceptor_.is_open() || ec == asio::error::operation_aborted) return;
           if (stopping_) {
             asio::error_code ignored;
@@ -1205,7 +1208,7 @@ class Server::Impl {
           }
           if (!ec) OnAccept(strand, std::move(sock));
           Accept();
-        });
+        }));
   }
 
   void OnAccept(Strand strand, stream_protocol::socket sock) {
@@ -1273,7 +1276,7 @@ class Server::Impl {
       std::lock_guard lock(shared_->life_mu);
       shared_->dead = true;
     }
-    asio::post(io_, [this] {
+    asio::post(accept_strand_, [this] {
       asio::error_code ignored;
       acceptor_.close(ignored);
     });
@@ -1311,7 +1314,8 @@ class Server::Impl {
   }
 
   std::shared_ptr<Shared> shared_;
-  asio::io_context io_;  // before acceptor_: destroyed after every socket
+  asio::io_context io_;   // before acceptor_: destroyed after every socket
+  Strand accept_strand_;  // the acceptor's completions and its close
   stream_protocol::acceptor acceptor_;
   std::vector<std::thread> threads_;
   std::thread control_thread_;  // Shared::ControlLoop

@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "daemon/rpc/client.h"
@@ -843,15 +844,20 @@ TEST_F(ServerTest, ControlsOfOneConnectionCannotMonopoliseTheBackend) {
     EXPECT_EQ(backend_.deferred_at(i).request_id, "f-" + std::to_string(i));
   EXPECT_EQ(backend_.deferred_count(), 5u);  // the flood's fifth waits for its turn
   EXPECT_EQ(server_->stats().controls_in_flight, 5u);
-  // Let everything through: all 21 are answered, each connection's in its own order.
+  // Let everything through: all 21 are answered (a control's answer comes when it is
+  // recorded, so not necessarily in the order sent: docs/protocol.md "Framing").
   backend_.set_defer(false);
   backend_.ReleaseControls();
   flood->socket().SetTimeout(std::chrono::milliseconds(20000));
+  std::set<int> ids;
   for (int i = 0; i < 20; ++i) {
     json r = Parse(flood->socket().ReadLine());
-    EXPECT_EQ(r["id"], i);
-    EXPECT_EQ(r["result"]["outcome"], "accepted");
+    EXPECT_EQ(r["result"]["outcome"], "accepted") << r.dump();
+    ids.insert(r.value("id", -1));
   }
+  EXPECT_EQ(ids.size(), 20u);
+  EXPECT_EQ(*ids.begin(), 0);
+  EXPECT_EQ(*ids.rbegin(), 19);
   json o = Parse(other->socket().ReadLine());
   EXPECT_EQ(o["result"]["outcome"], "accepted");
   EXPECT_EQ(backend_.control_calls(), 21);

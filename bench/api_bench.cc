@@ -24,6 +24,7 @@
 // HRC_API_BENCH_SIGNAL, default task_done, the crusher cell's; HRC_API_BENCH_FLOOD_METHOD=
 // cell.pause floods with cell.pause {reason, request_id} instead, for a cell without signals).
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -476,7 +477,9 @@ void BM_StatusUnderControlFlood(benchmark::State& state) {
         state.SkipWithError(s.status().ToString().c_str());
         return;
       }
-      fds.push_back(::dup((*s)->fd()));  // the LineSocket closes its own fd
+      int fd = ::dup((*s)->fd());                                // the LineSocket closes its own fd
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);  // Flood() writes blocking
+      fds.push_back(fd);
     }
     auto probe = hrc::rpc::Client::Connect(path);
     if (!probe.ok()) {

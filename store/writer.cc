@@ -23,6 +23,10 @@ Writer::Writer(FileSystem* fs, std::string wal_dir, const Options& options, Writ
   tail_capacity_ = start.tail_capacity;
   last_seq_ = synced_ = start.last_seq;
   durable_.store(start.last_seq);
+  taken_upto_ = start.last_seq;
+  taken_.store(start.last_seq << 1);
+  appended_.store(start.last_seq);
+  unhealthy_.store(start.health.state != HealthState::kOk);
   chain_ = start.last_chain;
   health_ = start.health;
   segments_ = std::move(start.segments);
@@ -42,6 +46,7 @@ Writer::~Writer() {
 void Writer::Fail(Status s) {
   if (health_.state == HealthState::kFailed) return;
   health_.state = HealthState::kFailed;
+  unhealthy_.store(true);
   health_.status = DataLoss("store failed, nothing after seq " + std::to_string(durable_) +
                             " is acknowledged; the next open recovers: " + s.ToString());
   durable_cv_.notify_all();
@@ -117,6 +122,7 @@ Result<uint64_t> Writer::Append(std::span<const Event> batch) {
   }
   pending_bytes_ += bytes;
   uint64_t ticket = last_seq_;
+  appended_.store(ticket, std::memory_order_release);
   bool wake = writer_idle_;
   l.unlock();
   if (wake) work_cv_.notify_one();
@@ -169,6 +175,7 @@ void Writer::Run() {
     const uint64_t gen = ++gen_;
     in_pass_ = true;
     taken_upto_ = last_seq_;
+    taken_.store((taken_upto_ << 1) | (gen & 1));
     uint64_t synced_before = synced_;
     l.unlock();
     if (taken > 0) space_cv_.notify_all();
@@ -234,6 +241,7 @@ void Writer::Run() {
         // Disk full before anything of the new segment was written: what was
         // durable stays served, nothing more is accepted.
         health_.state = HealthState::kReadOnly;
+        unhealthy_.store(true);
         health_.status =
             ResourceExhausted(err.message() + "; appends after seq " + std::to_string(durable_) +
                               " are refused, reads are served; free space and restart");
@@ -267,6 +275,35 @@ void Writer::Run() {
 
 Status Writer::WaitDurable(uint64_t seq, std::optional<std::chrono::milliseconds> timeout) {
   if (durable_.load(std::memory_order_acquire) >= seq) return Status::Ok();
+  if (!timeout && options_.durability == Durability::kAlways &&
+      seq <= appended_.load(std::memory_order_acquire)) {
+    // Without the mutex (a producer then takes it once per append, in Append): with
+    // kAlways every pass syncs all it took, so a seq taken by a pass that has ended is
+    // durable (or the store failed), and one not yet taken is in the next pass.
+    for (;;) {
+      const uint64_t t = taken_.load();
+      const bool taken = seq <= (t >> 1);
+      Gate& g = gates_[(t & 1) ^ (taken ? 0 : 1)];
+      const uint32_t word = g.word.load();
+      g.sleepers.fetch_add(1);
+      if (durable_.load() >= seq) {
+        g.sleepers.fetch_sub(1);
+        return Status::Ok();
+      }
+      if (taken_.load() != t) {  // a pass began meanwhile: pick again
+        g.sleepers.fetch_sub(1);
+        continue;
+      }
+      if (unhealthy_.load()) {  // failed or read-only: set before the gates are bumped
+        g.sleepers.fetch_sub(1);
+        std::lock_guard<std::mutex> l(mu_);
+        return durable_ >= seq ? Status::Ok() : health_.status;
+      }
+      g.word.wait(word);
+      g.sleepers.fetch_sub(1);
+      if (durable_.load() >= seq) return Status::Ok();
+    }
+  }
   std::unique_lock<std::mutex> l(mu_);
   if (seq > last_seq_) {
     return InvalidArgument("WaitDurable(" + std::to_string(seq) + "): seq above last appended " +

@@ -108,10 +108,15 @@ class Writer {
   uint32_t chain_ = 0;                  // GUARDED_BY(mu_)
   // Written under mu_; read without it (WaitDurable's fast path, durable_seq()).
   std::atomic<uint64_t> durable_{0};
-  Gate gates_[2];                           // gate of writer pass g: gates_[g % 2]
-  uint64_t gen_ = 0;                        // GUARDED_BY(mu_) writer passes begun
-  bool in_pass_ = false;                    // GUARDED_BY(mu_) a pass has taken work, not ended
-  uint64_t taken_upto_ = 0;                 // GUARDED_BY(mu_) last seq the current pass took
+  Gate gates_[2];            // gate of writer pass g: gates_[g % 2]
+  uint64_t gen_ = 0;         // GUARDED_BY(mu_) writer passes begun
+  bool in_pass_ = false;     // GUARDED_BY(mu_) a pass has taken work, not ended
+  uint64_t taken_upto_ = 0;  // GUARDED_BY(mu_) last seq the current pass took
+  // (taken_upto_ << 1) | (gen_ & 1), published at each pass's start, and last_seq_: what
+  // kAlways's WaitDurable needs to pick its gate without the mutex.
+  std::atomic<uint64_t> taken_{0};
+  std::atomic<uint64_t> appended_{0};
+  std::atomic<bool> unhealthy_{false};      // health_.state != kOk
   uint64_t synced_ = 0;                     // GUARDED_BY(mu_) covered by an fdatasync (hint field)
   Health health_;                           // GUARDED_BY(mu_)
   std::vector<uint64_t> segments_;          // GUARDED_BY(mu_)

@@ -317,7 +317,10 @@ std::vector<Act> Sim::Deliver(const json& record) {
       if (a.is_string()) active.push_back(a.get<std::string>());
     }
   }
-  if (!active.empty()) last_active_ = active;
+  if (!active.empty()) {
+    last_active_ = active;
+    DropEnded(active, t, &out);
+  }
   if (active.size() == 1 && active[0] == "idle") {
     if (!awaiting_start_) {  // a new run (run.new): the old run's tasks are gone
       instructed_.clear();
@@ -354,6 +357,34 @@ std::vector<Act> Sim::Deliver(const json& record) {
     out.push_back(std::move(l));
   }
   return out;
+}
+
+void Sim::DropEnded(const std::vector<std::string>& active, int64_t t, std::vector<Act>* out) {
+  std::set<std::string> on;  // the tasks the model still has the worker on
+  for (const auto& a : active) {
+    std::string task = InstructedTask(a);
+    if (!task.empty()) on.insert(task);
+  }
+  for (auto it = schedule_.begin(); it != schedule_.end();) {
+    const int rank = std::get<1>(it->first);
+    const std::string& key = std::get<2>(it->first);
+    const std::string task = rank == kRankPosture ? key.substr(0, key.find('#'))
+                             : rank == kRankHuman ? key
+                                                  : "";
+    if (task.empty() || on.count(task)) {
+      ++it;
+      continue;
+    }
+    if (rank == kRankHuman) {
+      Act l;
+      l.note =
+          "worker: " + task + " was ended at t=" + Seconds(t) +
+          " s by another signal; the simulated press due at t=" + Seconds(std::get<0>(it->first)) +
+          " s is dropped";
+      out->push_back(std::move(l));
+    }
+    it = schedule_.erase(it);
+  }
 }
 
 void Sim::Begin(const std::string& task, int64_t t, std::vector<Act>* out) {

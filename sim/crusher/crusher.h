@@ -36,8 +36,8 @@ struct SimConfig {
   int64_t posture_period_ns = 1'000'000'000;  // key posture_period (seconds, whole ms):
                                               // a human.posture sample every period while the
                                               // worker is on a task; 0 disables. Default: 1 s
-  double posture_noise_deg = 3;  // each joint angle uniform in profile ± this, 0..45.
-                                 // Default: 3
+  double posture_noise_deg = 3;               // each joint angle uniform in profile ± this, 0..45.
+                                              // Default: 3
 };
 
 // Reads {config_dir, cell, seed, spread, output, posture_period, posture_noise_deg, cell_dir};
@@ -109,8 +109,9 @@ class Sim {
   // now, at the record's vtime). A task the worker is doing that this world has not seen
   // begin (a restart lost its crusher.instructed) is taken from the next
   // allocation.allocate request's args (status_Tk == human, started_Tk ms), or, if the cell
-  // goes idle first, begun at the idle time. Also returns log lines (finished, idle before
-  // the end).
+  // goes idle first, begun at the idle time. Drops the scheduled press and samples of a task
+  // the active states no longer instruct (DropEnded). Also returns log lines (finished, idle
+  // before the end, a dropped press).
   std::vector<Act> Deliver(const nlohmann::json& record);
 
   // A motion.* request "seq.index" with args {task, object, target}. Schedules its ok answer
@@ -148,6 +149,11 @@ class Sim {
   // entered + k × period while < due, except those in `recorded`.
   void SchedulePostures(const std::string& task, int64_t entered, int64_t due,
                         const std::set<int64_t>& recorded);
+  // A step record's active states: the scheduled task_done and human.posture samples of
+  // every task the model no longer has the worker on (instructing_Tk not active: a manual
+  // task_done from the socket ended it, or an abort) are dropped, so a stale press of Tk
+  // never ends the worker's next task (issue 9, defect 15). A log line says so.
+  void DropEnded(const std::vector<std::string>& active, int64_t t, std::vector<Act>* out);
   // The worker began `task` at t: schedule its task_done, propose crusher.instructed.
   // Once per task and run.
   void Begin(const std::string& task, int64_t t, std::vector<Act>* out);

@@ -307,6 +307,40 @@ std::vector<std::pair<int64_t, Act>> Drain(Sim* s) {
   return out;
 }
 
+// Issue 9, defect 15: a manual task_done (from the socket) ends T12 early and the model
+// instructs T13. The world's press for T12, still scheduled, must not end T13: it and
+// T12's remaining posture samples are dropped, and T13's press comes at its seeded time.
+TEST(CrusherSim, AManualTaskDoneDropsTheStalePressSoTheNextTaskKeepsItsDuration) {
+  Sim s = MakeSim(0.15, 1, kS);
+  (void)s.TakeDue(0);
+  const int64_t t0 = 7 * kS;
+  (void)s.Deliver(Enter(t0, "T12"));
+  const int64_t d12 = *s.HumanNs("T12");
+  const int64_t d13 = *s.HumanNs("T13");
+  const int64_t manual = t0 + 2 * kS + 500 * kMs;  // before T12's press
+  ASSERT_LT(manual, t0 + d12);
+  (void)s.TakeDue(manual);  // T12's samples so far
+  json next = Step(manual, {"assembly.human.instructing_T13", "assembly.robot.waiting"});
+  next["taken"] = {{{"edge", 1},
+                    {"from", "assembly.human.selecting"},
+                    {"to", "assembly.human.instructing_T13"},
+                    {"event", "allocation.allocate"}}};
+  auto acts = s.Deliver(next);
+  bool said = false;
+  for (const auto& a : acts) said |= a.note.find("T12 was ended") != std::string::npos;
+  EXPECT_TRUE(said);
+  std::vector<std::pair<int64_t, std::string>> presses;
+  for (const auto& [t, a] : Drain(&s)) {
+    if (a.event_type == "observation") {
+      EXPECT_EQ(a.payload["args"]["task"], "T13") << t;
+    }
+    if (a.event_type == "human_signal") presses.emplace_back(t, a.payload["args"]["task"]);
+  }
+  ASSERT_EQ(presses.size(), 1u);
+  EXPECT_EQ(presses[0].second, "T13");
+  EXPECT_EQ(presses[0].first, manual + d13);
+}
+
 TEST(CrusherPosture, AnglesAreSeededAroundTheProfileWithinTheNoise) {
   for (int k = 0; k < 50; ++k) {
     const int a = PostureAngle(1, "T5", k, "trunk", 20, 3);

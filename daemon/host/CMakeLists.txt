@@ -10,7 +10,8 @@ target_link_libraries(hrc_host
 add_executable(hrc-plugin-check plugin_check.cc)
 hrc_defaults(hrc-plugin-check)
 target_link_libraries(hrc-plugin-check PRIVATE hrc_host CLI11::CLI11)
-install(TARGETS hrc-plugin-check RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Installed with the daemon and with the SDK component (a plugin author's first tool).
+install(TARGETS hrc-plugin-check RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT sdk)
 
 if(HRC_BUILD_TESTS)
   # Test plugins: built here (not in plugins/) so HRC_CORE_ONLY builds still test the
@@ -27,6 +28,12 @@ if(HRC_BUILD_TESTS)
                  NO_INSTALL)
   hrc_defaults(hrc_test_plugin_abi2)
   set_target_properties(hrc_test_plugin_abi2 PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+  # test.faulty (speech.say, motion.hold_tabletop; config mode ok|throw|fail|never) for the
+  # hrcd fault scenarios of tests/plugin_faults.cmake: in a directory of its own, so hrcd can
+  # load it beside the in-tree plugins without test.a/test.b.
+  hrc_add_plugin(hrc_test_plugin_faulty SOURCES testdata/faulty_plugin.cc
+                 OUTPUT_DIR ${_td}/faulty NO_INSTALL)
+  hrc_defaults(hrc_test_plugin_faulty)
   hrc_add_plugin(hrc_test_plugin_world SOURCES testdata/world_plugin.cc OUTPUT_DIR ${_td}
                  LIBS nlohmann_json::nlohmann_json
                  NO_INSTALL)

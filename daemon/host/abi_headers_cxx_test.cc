@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "hrc/plugin.h"
 #include "abi_golden_offsets.h"  // every field's offset, fixed (api/abi_golden_offsets.h)
+#include "hrc/plugin.h"
 #include "hrc/plugin.hpp"
 
 namespace {

@@ -48,6 +48,10 @@ const char* NoticeKindName(NoticeKind k) {
       return "unhealthy";
     case NoticeKind::kDisabled:
       return "disabled";
+    case NoticeKind::kHang:
+      return "hang";
+    case NoticeKind::kFailed:
+      return "failed";
     case NoticeKind::kLog:
       return "log";
   }
@@ -65,10 +69,30 @@ nlohmann::json PluginInfo::ToJson() const {
                         {"event_types", event_types},
                         {"description", description},
                         {"health", health},
-                        {"hangs", hangs}};
+                        {"hangs", hangs},
+                        {"failures", failures},
+                        {"errors", errors},
+                        {"routes", routes},
+                        {"serves", serves},
+                        {"in_flight",
+                         {{"count", in_flight},
+                          {"oldest", in_flight_oldest.empty() ? nlohmann::json(nullptr)
+                                                              : nlohmann::json(in_flight_oldest)},
+                          {"oldest_age_ms", in_flight_oldest_age_ms},
+                          {"hung", in_flight_hung},
+                          {"requests", in_flight_requests}}}};
 }
 
 namespace {
+
+// The error line a plugin logs during its own failing start_action call (the SDK logs an
+// exception's what() there): put into the failure the host records. Per thread, because
+// start calls run on several workers at once.
+struct StartCapture {
+  const void* plugin = nullptr;
+  std::string error;
+};
+thread_local StartCapture* t_start_capture = nullptr;
 
 std::string ModeString(mode_t mode) {
   char buf[8];
@@ -224,13 +248,20 @@ class PluginHost::Impl {
     hrc_host services{};
     Health health = Health::kOk;  // guarded by Impl::mu_
     int hangs = 0;                // guarded by Impl::mu_
+    int failures = 0;             // guarded by Impl::mu_
+    int errors = 0;               // guarded by Impl::mu_
   };
 
   struct Pending {
-    size_t plugin;
+    size_t plugin = 0;
     std::string action;
-    VTime deadline;
+    VTime deadline = kNoTime;
     bool cancelled = false;
+    std::chrono::steady_clock::time_point dispatched = std::chrono::steady_clock::now();
+    // Set when start_action returned HRC_OK (ordinary plugins only): from then on the
+    // watchdog waits answer_timeout for the completion.
+    std::optional<std::chrono::steady_clock::time_point> accepted;
+    bool hang_reported = false;
   };
   struct Job {
     RequestId id;
@@ -257,6 +288,13 @@ class PluginHost::Impl {
 
   Status Load();
   void StartThreads();
+  // Validate(): Load checks every file and descriptor but creates no instance.
+  bool validate_only_ = false;
+  std::vector<PluginInfo> LoadedInfos() const {
+    std::vector<PluginInfo> v;
+    for (const auto& p : plugins_) v.push_back(p->info);
+    return v;
+  }
   void Shutdown();
 
   Status Dispatch(ActionRequest request);
@@ -448,6 +486,7 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
   } else {
     lp->config_json = "{}";
   }
+  if (validate_only_) return Status::Ok();  // PluginHost::Validate: nothing is created
 
   lp->services.size = sizeof(hrc_host);
   lp->services.ctx = lp;
@@ -489,8 +528,9 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
     lp->world = nullptr;
   }
   nlohmann::json detail = lp->info.ToJson();
-  detail.erase("health");
-  detail.erase("hangs");
+  for (const char* k : {"health", "hangs", "failures", "errors", "routes", "serves", "in_flight"}) {
+    detail.erase(k);
+  }
   Emit(Notice{NoticeKind::kLoaded, lp->info.id, std::nullopt,
               "loaded plugin " + lp->info.id + " " + lp->info.version + " (" + lp->info.kind +
                   ") from " + f,
@@ -649,7 +689,7 @@ Status PluginHost::Impl::Dispatch(ActionRequest request) {
       c.action = request.action;
       c.outcome = Outcome::kFailure;
       c.result = {{"error", "plugin '" + p.info.id + "' is disabled after " +
-                                std::to_string(p.hangs) + " hung start_action calls"}};
+                                std::to_string(p.hangs) + " hangs"}};
       c.vtime = sink_->NowVtime();
       c.by_host = true;
       refused = std::move(c);
@@ -658,7 +698,11 @@ Status PluginHost::Impl::Dispatch(ActionRequest request) {
                                std::to_string(options_.queue_limit) + " waiting); request " +
                                request.id.ToString() + " not dispatched");
     } else {
-      pending_.emplace(request.id, Pending{p.index, request.action, request.deadline});
+      Pending q;
+      q.plugin = p.index;
+      q.action = request.action;
+      q.deadline = request.deadline;
+      pending_.emplace(request.id, std::move(q));
       if (!p.is_world) {
         queue_.push_back(
             Job{request.id, p.index, request.action, std::move(args), request.deadline});
@@ -691,20 +735,30 @@ void PluginHost::Impl::RunStart(size_t plugin, RequestId id, const std::string& 
     token = next_token_++;
     running_.emplace(token, Running{plugin, id, std::chrono::steady_clock::now(), false, pooled});
   }
+  StartCapture capture{&p, {}};
+  t_start_capture = &capture;
   hrc_status s = p.start(p.inst, id.ToC(), action.c_str(), args.data(), args.size(), deadline);
+  t_start_capture = nullptr;
   bool fail = false;
   {
     std::lock_guard<std::mutex> l(mu_);
     auto it = running_.find(token);
     if (pooled && !it->second.hung) --starts_in_flight_;
     running_.erase(it);
-    fail = s != HRC_OK && pending_.count(id) != 0;
+    auto pend = pending_.find(id);
+    fail = s != HRC_OK && pend != pending_.end();
+    if (s != HRC_OK) {
+      ++p.failures;
+      ++p.errors;
+    } else if (pend != pending_.end() && !p.is_world) {
+      pend->second.accepted = std::chrono::steady_clock::now();
+    }
   }
   if (fail) {
-    (void)FailRequest(
-        id, Outcome::kFailure,
-        "plugin '" + p.info.id + "' refused to start action '" + action + "': " + StatusName(s),
-        sink_->NowVtime());
+    std::string why = "plugin '" + p.info.id + "' failed to start action '" + action +
+                      "' for request " + id.ToString() + ": start_action returned " + StatusName(s);
+    if (!capture.error.empty()) why += ": " + capture.error;
+    (void)FailRequest(id, Outcome::kFailure, std::move(why), sink_->NowVtime());
   }
 }
 
@@ -787,12 +841,48 @@ VTime PluginHost::Impl::NextDeadline() const {
 std::vector<PluginInfo> PluginHost::Impl::List() const {
   std::lock_guard<std::mutex> l(mu_);
   std::vector<PluginInfo> out;
+  const auto now = std::chrono::steady_clock::now();
   for (const auto& p : plugins_) {
     PluginInfo i = p->info;
     i.hangs = p->hangs;
-    i.health = p->health == Health::kOk          ? "ok"
+    i.failures = p->failures;
+    i.errors = p->errors;
+    i.health = p->health == Health::kDisabled    ? "disabled"
                : p->health == Health::kUnhealthy ? "unhealthy"
-                                                 : "disabled";
+               : p->errors > 0                   ? "degraded"
+                                                 : "ok";
+    for (const auto& [rule, id] : options_.routes) {
+      if (id == p->info.id) i.routes.push_back(rule);
+    }
+    for (const auto& a : p->info.actions) {
+      Result<size_t> r = RouteIndex(a);
+      if (r.ok() && *r == p->index) i.serves.push_back(a);
+    }
+    std::vector<std::pair<std::chrono::steady_clock::time_point, RequestId>> mine;
+    for (const auto& [id, q] : pending_) {
+      if (q.plugin != p->index) continue;
+      ++i.in_flight;
+      if (q.hang_reported) ++i.in_flight_hung;
+      mine.emplace_back(q.dispatched, id);
+    }
+    std::sort(mine.begin(), mine.end());
+    auto age_ms = [&](std::chrono::steady_clock::time_point t) {
+      return static_cast<int64_t>(
+          std::chrono::duration_cast<std::chrono::milliseconds>(now - t).count());
+    };
+    if (!mine.empty()) {
+      i.in_flight_oldest = mine.front().second.ToString();
+      i.in_flight_oldest_age_ms = age_ms(mine.front().first);
+    }
+    for (size_t k = 0; k < mine.size() && k < 16; ++k) {
+      const Pending& q = pending_.at(mine[k].second);
+      nlohmann::json r = {{"id", mine[k].second.ToString()},
+                          {"action", q.action},
+                          {"age_ms", age_ms(q.dispatched)},
+                          {"hung", q.hang_reported}};
+      if (q.deadline != kNoTime) r["deadline_vtime_ns"] = q.deadline;
+      i.in_flight_requests.push_back(std::move(r));
+    }
     out.push_back(std::move(i));
   }
   return out;
@@ -832,43 +922,76 @@ void PluginHost::Impl::WatchdogLoop() {
       RequestId id;
       int hangs;
       bool disabled;
+      bool unanswered;  // start_action returned; the completion never came
+      std::string action;
     };
     std::vector<Hang> hangs;
-    for (auto& [token, r] : running_) {
-      (void)token;
-      if (r.hung || now - r.since < options_.hang_timeout) continue;
-      r.hung = true;
-      if (r.pooled) --starts_in_flight_;
-      Loaded& p = *plugins_[r.plugin];
+    auto count_hang = [&](size_t plugin, RequestId id, bool unanswered, std::string action) {
+      Loaded& p = *plugins_[plugin];
       ++p.hangs;
+      if (!unanswered) ++p.failures;
       bool disable = p.hangs >= options_.max_hangs && p.health != Health::kDisabled;
       if (disable) {
         p.health = Health::kDisabled;
       } else if (p.health == Health::kOk) {
         p.health = Health::kUnhealthy;
       }
-      hangs.push_back(Hang{r.plugin, r.id, p.hangs, disable});
+      hangs.push_back(Hang{plugin, id, p.hangs, disable, unanswered, std::move(action)});
+    };
+    for (auto& [token, r] : running_) {
+      (void)token;
+      if (r.hung || now - r.since < options_.hang_timeout) continue;
+      r.hung = true;
+      if (r.pooled) --starts_in_flight_;
+      count_hang(r.plugin, r.id, false, "");
+    }
+    // Accepted requests of ordinary plugins that were never answered (issue 9, defect 12):
+    // the core must not wait for them for ever. They stay pending.
+    const auto answer_timeout =
+        options_.answer_timeout.count() > 0 ? options_.answer_timeout : options_.hang_timeout;
+    for (auto& [id, q] : pending_) {
+      if (q.hang_reported || !q.accepted || now - *q.accepted < answer_timeout) continue;
+      q.hang_reported = true;
+      count_hang(q.plugin, id, true, q.action);
     }
     if (hangs.empty()) continue;
     l.unlock();
     for (const Hang& h : hangs) {
       const Loaded& p = *plugins_[h.plugin];
       std::string ms = std::to_string(options_.hang_timeout.count());
-      Emit(Notice{NoticeKind::kUnhealthy,
-                  p.info.id,
-                  h.id,
-                  "plugin '" + p.info.id + "': start_action for request " + h.id.ToString() +
-                      " has not returned within " + ms + " ms (hang " + std::to_string(h.hangs) +
-                      " of " + std::to_string(options_.max_hangs) + " allowed)",
-                  {{"hangs", h.hangs}, {"max_hangs", options_.max_hangs}}});
+      if (h.unanswered) {
+        std::string ams = std::to_string(answer_timeout.count());
+        Emit(Notice{NoticeKind::kHang,
+                    p.info.id,
+                    h.id,
+                    "plugin '" + p.info.id + "' accepted request " + h.id.ToString() +
+                        " (action '" + h.action + "') and has not answered it within " + ams +
+                        " ms (wall clock; hang " + std::to_string(h.hangs) + " of " +
+                        std::to_string(options_.max_hangs) +
+                        " allowed); the core no longer waits for it, its virtual deadline "
+                        "still applies",
+                    {{"hangs", h.hangs},
+                     {"max_hangs", options_.max_hangs},
+                     {"action", h.action},
+                     {"waited_ms", answer_timeout.count()}}});
+      } else {
+        Emit(Notice{NoticeKind::kUnhealthy,
+                    p.info.id,
+                    h.id,
+                    "plugin '" + p.info.id + "': start_action for request " + h.id.ToString() +
+                        " has not returned within " + ms + " ms (hang " + std::to_string(h.hangs) +
+                        " of " + std::to_string(options_.max_hangs) + " allowed)",
+                    {{"hangs", h.hangs}, {"max_hangs", options_.max_hangs}}});
+      }
       if (h.disabled) {
         Emit(Notice{NoticeKind::kDisabled,
                     p.info.id,
                     h.id,
                     "plugin '" + p.info.id + "' disabled after " + std::to_string(h.hangs) +
-                        " hung start_action calls; its actions now fail at once",
+                        " hangs; its actions now fail at once",
                     {{"hangs", h.hangs}}});
       }
+      if (h.unanswered) continue;
       (void)FailRequest(h.id, Outcome::kFailure,
                         "plugin '" + p.info.id + "' hung in start_action for more than " + ms +
                             " ms (wall clock)",
@@ -962,10 +1085,14 @@ hrc_status PluginHost::Impl::SvcComplete(void* ctx, hrc_request_id cid, hrc_outc
       c.action = it->second.action;
       self->ExpireLocked(id);
       emit = true;
+      Loaded& owner = *p;  // it->second.plugin == p->index here
       if (result) {
         c.outcome = outcome == HRC_OUTCOME_OK ? Outcome::kOk : Outcome::kFailure;
         c.result = std::move(*result);
+        if (c.outcome != Outcome::kOk) ++owner.failures;
       } else {
+        ++owner.failures;
+        ++owner.errors;
         std::string m = who + " sent a malformed result for request " + id.ToString() +
                         " (action '" + c.action + "'): " + why;
         c.outcome = Outcome::kFailure;
@@ -984,6 +1111,9 @@ hrc_status PluginHost::Impl::SvcComplete(void* ctx, hrc_request_id cid, hrc_outc
 void PluginHost::Impl::SvcLog(void* ctx, hrc_log_level level, const char* msg, size_t len) {
   auto* p = static_cast<Loaded*>(ctx);
   if (p->impl->closed_) return;
+  if (t_start_capture != nullptr && t_start_capture->plugin == p && level >= HRC_LOG_ERROR) {
+    t_start_capture->error.assign(msg ? msg : "", msg ? len : 0);
+  }
   p->impl->Emit(Notice{NoticeKind::kLog,
                        p->info.id,
                        std::nullopt,
@@ -1031,6 +1161,20 @@ Result<std::unique_ptr<PluginHost>> PluginHost::Create(HostOptions options, Host
   if (!s.ok()) return s;  // ~Impl destroys what was created and dlcloses
   impl->StartThreads();
   return std::unique_ptr<PluginHost>(new PluginHost(std::move(impl)));
+}
+
+Result<std::vector<PluginInfo>> PluginHost::Validate(const HostOptions& options) {
+  struct NoSink final : HostSink {
+    void OnProposal(Proposal) override {}
+    void OnCompletion(Completion) override {}
+    void OnHostNotice(Notice) override {}
+    VTime NowVtime() const override { return 0; }
+  } sink;
+  auto impl = std::make_unique<Impl>(options, &sink);
+  impl->validate_only_ = true;
+  Status s = impl->Load();
+  if (!s.ok()) return s;  // ~Impl dlcloses
+  return impl->LoadedInfos();
 }
 
 PluginHost::PluginHost(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}

@@ -11,7 +11,10 @@
 // Request lifecycle: Dispatch(id) → pending → exactly one Completion (from the plugin,
 // or a failure made by the host: start error, malformed result, FailRequest, watchdog,
 // disabled plugin) → expired. A plugin result for an expired or unknown id is
-// discarded with a kDiscarded notice.
+// discarded with a kDiscarded notice. An accepted request with no completion after the
+// hang timeout gets a kHang notice and stays pending (the core stops waiting for it; its
+// virtual deadline still fails it). Every failure the plugin caused is counted in its
+// PluginInfo (failures, errors → health "degraded"; docs/plugins.md, "Health").
 #pragma once
 
 #include <chrono>
@@ -77,6 +80,10 @@ enum class NoticeKind {
   kMalformed,  // a result or proposal that was not a JSON object (request failed)
   kUnhealthy,  // start_action did not return within the hang timeout
   kDisabled,   // the plugin hung max_hangs times; no more dispatch to it
+  kHang,       // an accepted request got no completion within the hang timeout (wall clock):
+               // the request stays pending, the core stops waiting for it when settling
+  kFailed,     // a verbal message failed (the core records it: message results are not
+               // logged as action_result records)
   kLog,        // the plugin logged (level in detail["level"])
 };
 const char* NoticeKindName(NoticeKind k);
@@ -123,6 +130,11 @@ struct HostOptions {
   size_t queue_limit = 1024;
   // A start_action call running longer than this (wall clock) is a hang. Default: 2 s.
   std::chrono::milliseconds hang_timeout{2000};
+  // An accepted request (start_action returned HRC_OK) of an ordinary plugin that has no
+  // completion after this long (wall clock) is a hang too: a kHang notice, counted like a
+  // hung start_action; the request stays pending (its virtual deadline still applies).
+  // Default: the same as hang_timeout; zero or negative: hang_timeout.
+  std::chrono::milliseconds answer_timeout{0};
   // After this many hangs the plugin is disabled. Default: 3.
   int max_hangs = 3;
   // How often the watchdog looks. Default: 50 ms.
@@ -143,8 +155,24 @@ struct PluginInfo {
   std::vector<std::string> actions;
   std::vector<std::string> event_types;
   std::string description;
-  std::string health;  // "ok" | "unhealthy" | "disabled"
+  // "ok"; "degraded": start_action failed (an error code, an exception caught by the
+  // SDK) or a result was malformed, `errors` times; "unhealthy": it hung (`hangs`);
+  // "disabled": it hung max_hangs times. The worst applies.
+  std::string health;
   int hangs = 0;
+  int failures = 0;  // requests it failed: its own failure results and the host's for it
+  int errors = 0;    // start_action errors and malformed results (a subset of failures)
+  // The cell's route rules naming it, and the offered actions that route to it.
+  std::vector<std::string> routes;
+  std::vector<std::string> serves;
+  // Requests dispatched to it and not yet answered: how many, the oldest (by dispatch,
+  // wall clock) and its age, and how many of them the watchdog reported as hangs.
+  size_t in_flight = 0;
+  std::string in_flight_oldest;
+  int64_t in_flight_oldest_age_ms = 0;
+  size_t in_flight_hung = 0;
+  // The oldest of them (at most 16): [{id, action, age_ms, hung, deadline_vtime_ns?}].
+  nlohmann::json in_flight_requests = nlohmann::json::array();
   nlohmann::json ToJson() const;
 };
 
@@ -169,6 +197,12 @@ class PluginHost {
   // with a message naming the file and how to fix it. `*sink` must outlive the host.
   // [core-thread]
   static Result<std::unique_ptr<PluginHost>> Create(HostOptions options, HostSink* sink);
+
+  // Every check of Create that needs no instance — each file's mode, dlopen, the
+  // descriptor, ABI major, kind, duplicate ids, config sections and routes — with the same
+  // errors, but creates no instance and starts nothing (the files are dlclosed again).
+  // What Create would load. hrcd calls it before it creates anything on disk.
+  static Result<std::vector<PluginInfo>> Validate(const HostOptions& options);
 
   // Drops queued starts, cancels every pending request WITHOUT a completion (a restart
   // re-issues or fails in-flight actions by the model's rules), refuses later plugin

@@ -260,11 +260,95 @@ TEST(PluginHost, ThrowingActionBecomesFailureCompletion) {
   RecordingSink sink;
   auto host = PluginHost::Create(Opts(dir), &sink);
   ASSERT_TRUE(host.ok());
+  EXPECT_EQ((*host)->List()[0].health, "ok");
   ASSERT_TRUE((*host)->Dispatch(Req(3, "a.throw")).ok());
   auto c = sink.CompletionFor({3, 0});
   ASSERT_TRUE(c);
   EXPECT_EQ(c->outcome, Outcome::kFailure);
-  EXPECT_EQ(c->result["error"], "exception: boom from a");
+  EXPECT_EQ(c->action, "a.throw");
+  // Issue 9, defect 11: the failure names the plugin, the action, the request and what().
+  const std::string e = c->result["error"].get<std::string>();
+  EXPECT_NE(e.find("test.a"), std::string::npos) << e;
+  EXPECT_NE(e.find("a.throw"), std::string::npos) << e;
+  EXPECT_NE(e.find("3.0"), std::string::npos) << e;
+  EXPECT_NE(e.find("boom from a"), std::string::npos) << e;
+  EXPECT_EQ(sink.CompletionCount({3, 0}), 1u);
+  // ... and counts in the plugin's health.
+  auto info = (*host)->List()[0];
+  EXPECT_EQ(info.health, "degraded");
+  EXPECT_EQ(info.failures, 1);
+  EXPECT_EQ(info.errors, 1);
+  EXPECT_EQ(info.ToJson()["health"], "degraded");
+  EXPECT_EQ(info.ToJson()["errors"], 1);
+}
+
+TEST(PluginHost, PluginReportedFailuresAreCountedButLeaveHealthOk) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(3, "a.fail")).ok());
+  auto c = sink.CompletionFor({3, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kFailure);
+  EXPECT_FALSE(c->by_host);
+  auto info = (*host)->List()[0];
+  EXPECT_EQ(info.failures, 1);
+  EXPECT_EQ(info.errors, 0);
+  EXPECT_EQ(info.health, "ok");  // an answer "it failed" is not a broken plugin
+}
+
+// Issue 9, defect 12: a request the plugin accepted and never answers is reported by the
+// watchdog as a hang (it stays pending), shows in the plugin's in-flight list, counts
+// towards disabling, and a late answer is still taken.
+TEST(PluginHost, WatchdogReportsAnAcceptedRequestThatIsNeverAnswered) {
+  TempDir dir;
+  dir.Copy(HRC_TP_A, "a.so", 0755);
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.hang_timeout = milliseconds(100);
+  o.watchdog_period = milliseconds(10);
+  o.max_hangs = 2;
+  o.routes["a."] = "test.a";
+  auto host = PluginHost::Create(o, &sink);
+  ASSERT_TRUE(host.ok());
+  ASSERT_TRUE((*host)->Dispatch(Req(30, "a.never", {}, 5000)).ok());
+  auto hang = sink.NoticeOf(NoticeKind::kHang);
+  ASSERT_TRUE(hang);
+  EXPECT_EQ(hang->plugin_id, "test.a");
+  EXPECT_EQ(hang->request, (RequestId{30, 0}));
+  EXPECT_EQ(hang->detail["action"], "a.never");
+  EXPECT_STREQ(NoticeKindName(NoticeKind::kHang), "hang");
+  EXPECT_EQ((*host)->pending(), 1u);  // not failed: its virtual deadline still applies
+  EXPECT_EQ((*host)->starts_in_flight(), 0u);
+  auto info = (*host)->List()[0];
+  EXPECT_EQ(info.health, "unhealthy");
+  EXPECT_EQ(info.hangs, 1);
+  EXPECT_EQ(info.in_flight, 1u);
+  EXPECT_EQ(info.in_flight_hung, 1u);
+  EXPECT_EQ(info.in_flight_oldest, "30.0");
+  ASSERT_EQ(info.in_flight_requests.size(), 1u);
+  EXPECT_EQ(info.in_flight_requests[0]["id"], "30.0");
+  EXPECT_EQ(info.in_flight_requests[0]["action"], "a.never");
+  EXPECT_EQ(info.in_flight_requests[0]["hung"], true);
+  EXPECT_EQ(info.in_flight_requests[0]["deadline_vtime_ns"], 5000);
+  EXPECT_EQ(info.routes, std::vector<std::string>{"a."});
+  EXPECT_NE(std::find(info.serves.begin(), info.serves.end(), "a.never"), info.serves.end());
+  EXPECT_EQ(info.ToJson()["in_flight"]["count"], 1);
+  EXPECT_EQ(sink.CompletionCount({30, 0}), 0u);
+
+  // A second one disables the plugin (max_hangs 2).
+  ASSERT_TRUE((*host)->Dispatch(Req(31, "a.never")).ok());
+  ASSERT_TRUE(sink.NoticeOf(NoticeKind::kDisabled));
+  EXPECT_EQ((*host)->List()[0].health, "disabled");
+  EXPECT_EQ((*host)->List()[0].hangs, 2);
+  // The deadline still fails it in virtual time, once.
+  EXPECT_EQ((*host)->ExpireDeadlines(5000), 1u);
+  auto c = sink.CompletionFor({30, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kTimeout);
+  EXPECT_EQ((*host)->List()[0].in_flight, 1u);  // 31.0, no deadline
 }
 
 TEST(PluginHost, MissedDeadlineFailsAndLateResultIsDiscarded) {

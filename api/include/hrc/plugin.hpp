@@ -3,9 +3,11 @@
 // A plugin author derives from hrc::sdk::Plugin, overrides StartAction (and the world
 // hooks for kind "hrc.world/1"), and writes one HRC_PLUGIN(...) line. The macro
 // generates the exported C entry `hrc_plugin_entry`, a static descriptor, and
-// trampolines that catch every exception at the line: an exception from StartAction
-// becomes a failure completion {"error": "<what()>"}, one from any other hook is logged
-// and swallowed. No C++ object, exception or STL type crosses the line.
+// trampolines that catch every exception at the line: an exception from StartAction is
+// logged (with its what()) and returned as HRC_E_INTERNAL, which the host records as a
+// failure {"error": "... exception in StartAction ...: <what()>"} and counts in the
+// plugin's health; one from any other hook is logged and swallowed. No C++ object, exception or STL
+// type crosses the line.
 //
 //   class Echo final : public hrc::sdk::Plugin {
 //    public:
@@ -129,7 +131,8 @@ class Plugin {
   Plugin& operator=(Plugin&&) = delete;
 
   // [thread-safe] Begin the action; return at once. Complete now or later, from any
-  // thread, with host().Complete / host().Fail. Throwing is a failure completion.
+  // thread, with host().Complete / host().Fail. Throwing is an error: the host fails
+  // the request with the exception's what() and counts it in this plugin's health.
   virtual void StartAction(const Request& request) = 0;
   // [thread-safe] Stop working on `id` (deadline passed, abort). Default: nothing.
   virtual void Cancel(hrc_request_id id) { (void)id; }
@@ -187,20 +190,27 @@ hrc_status StartAction(const hrc_plugin* p, hrc_request_id id, const char* actio
               len ? std::string_view(args, len) : std::string_view("{}"), deadline};
     self->StartAction(r);
     return HRC_OK;
-  } catch (const std::exception& e) {
-    try {
-      self->host().Fail(id, std::string("exception: ") + e.what(), self->host().Now());
-      return HRC_OK;  // answered with a failure completion
-    } catch (...) {
-      return HRC_E_INTERNAL;
-    }
   } catch (...) {
+    // An exception is the plugin's error, not an answer: log its what() at ERROR level
+    // (the host puts the error line logged during a failed start_action into the failure
+    // it records) and return HRC_E_INTERNAL, after which the host fails the request,
+    // logs it and counts it in the plugin's health (docs/plugins.md, "Deadlines and what
+    // becomes a failure"). Do not complete as well.
     try {
-      self->host().Fail(id, "exception: non-standard exception", self->host().Now());
-      return HRC_OK;
+      std::string what = "non-standard exception";
+      try {
+        throw;
+      } catch (const std::exception& e) {
+        what = e.what();
+      } catch (...) {
+      }
+      self->host().Log(HRC_LOG_ERROR, "exception in StartAction (request " +
+                                          std::to_string(id.seq) + "." + std::to_string(id.index) +
+                                          ", action " + std::string(action ? action : "") +
+                                          "): " + what);
     } catch (...) {
-      return HRC_E_INTERNAL;
     }
+    return HRC_E_INTERNAL;
   }
 }
 

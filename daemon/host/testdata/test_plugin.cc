@@ -2,7 +2,8 @@
 // plugin_host_test. Built twice (TP_PREFIX "a" → id test.a, "b" → test.b) so tests can
 // check that one plugin cannot answer the other's requests. Actions <P>.<verb>:
 //   echo         complete ok with the arguments
-//   throw        throw std::runtime_error (the SDK turns it into a failure completion)
+//   throw        throw std::runtime_error (the SDK logs it and returns HRC_E_INTERNAL)
+//   fail         complete with HRC_OUTCOME_FAILURE {"error": "asked to fail"}
 //   never        remember the request and never answer it
 //   flush        answer every remembered request (late), then itself: {"rcs": [...]}
 //   complete_id  answer request {seq, index} (not its own), then itself: {"rc": n}
@@ -44,6 +45,8 @@ class TestPlugin final : public hrc::sdk::Plugin {
     const auto& h = host();
     if (verb == "echo" || verb == "ping") {
       h.Complete(r.id, HRC_OUTCOME_OK, r.args, h.Now());
+    } else if (verb == "fail") {
+      h.Fail(r.id, "asked to fail", h.Now());
     } else if (verb == "throw") {
       throw std::runtime_error("boom from " TP_PREFIX);
     } else if (verb == "never") {
@@ -96,6 +99,7 @@ class TestPlugin final : public hrc::sdk::Plugin {
 constexpr const char* kEvents[] = {"test.observed", nullptr};
 constexpr const char* kActions[] = {TP_PREFIX ".echo",
                                     TP_PREFIX ".throw",
+                                    TP_PREFIX ".fail",
                                     TP_PREFIX ".never",
                                     TP_PREFIX ".flush",
                                     TP_PREFIX ".complete_id",

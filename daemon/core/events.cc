@@ -142,6 +142,7 @@ nlohmann::json ToJson(const InputEvent& e) {
       j["name"] = e.name;
       j["args"] = e.args;
       if (!e.client_request_id.empty()) j["client_request_id"] = e.client_request_id;
+      if (!e.request_fingerprint.empty()) j["request_fingerprint"] = e.request_fingerprint;
       break;
   }
   return j;
@@ -178,6 +179,7 @@ Result<InputEvent> InputFromJson(uint16_t type, const nlohmann::json& j, uint64_
     if (e.name.empty()) return r.Err("name", "must not be empty");
     HRC_RETURN_IF_ERROR(r.Obj("args", &e.args, true));
     HRC_RETURN_IF_ERROR(r.Str("client_request_id", &e.client_request_id, false));
+    HRC_RETURN_IF_ERROR(r.Str("request_fingerprint", &e.request_fingerprint, false));
   }
   return e;
 }

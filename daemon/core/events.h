@@ -81,6 +81,10 @@ struct InputEvent {
   std::string name;     // signal, observation, timer id, or command name
   nlohmann::json args = nlohmann::json::object();
   std::string client_request_id;  // socket requests only; "" = none
+  // With a client_request_id: what the request was for, hex SHA-256 of "<method> <canonical
+  // params>" (docs/events.md "request_fingerprint"), so a request_id reused for another
+  // request is refused even after a restart. "" = none (logs written before it existed).
+  std::string request_fingerprint;
 };
 
 nlohmann::json ToJson(const InputEvent& e);

@@ -54,8 +54,39 @@ TEST(Events, InputRoundTrip) {
   EXPECT_EQ(hb->name, "done");
 }
 
+// Issue 9, defect 3: what a request_id was for is in the record, canonically; a record
+// without it (older logs) still decodes, with an empty fingerprint; a wrong type is refused.
+TEST(Events, RequestFingerprintRoundTrip) {
+  InputEvent h;
+  h.type = rt::kOperatorCommand;
+  h.source = "socket";
+  h.name = "pause";
+  h.client_request_id = "X";
+  h.request_fingerprint = std::string(64, 'a');
+  nlohmann::json j = ToJson(h);
+  EXPECT_EQ(j.value("request_fingerprint", ""), std::string(64, 'a'));
+  auto back = InputFromJson(rt::kOperatorCommand, nlohmann::json::parse(Encode(j)), 3);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->request_fingerprint, std::string(64, 'a'));
+  EXPECT_EQ(Encode(ToJson(*back)), Encode(j));
+
+  j.erase("request_fingerprint");
+  back = InputFromJson(rt::kOperatorCommand, j, 3);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->request_fingerprint, "");
+  EXPECT_FALSE(ToJson(*back).contains("request_fingerprint"));
+
+  j["request_fingerprint"] = 5;
+  back = InputFromJson(rt::kOperatorCommand, j, 3);
+  ASSERT_FALSE(back.ok());
+  EXPECT_NE(back.status().message().find("seq 3: operator_command.request_fingerprint"),
+            std::string::npos)
+      << back.status().ToString();
+}
+
 TEST(Events, InputErrorsNameSeqAndField) {
-  nlohmann::json j = {{"vtime", 1}, {"source", "x"}, {"counter", 0}, {"request", "1.0"},
+  nlohmann::json j = {{"vtime", 1},         {"source", "x"},
+                      {"counter", 0},       {"request", "1.0"},
                       {"outcome", "maybe"}, {"result", nlohmann::json::object()}};
   auto r = InputFromJson(rt::kActionResult, j, 17);
   ASSERT_FALSE(r.ok());

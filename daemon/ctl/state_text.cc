@@ -59,8 +59,8 @@ void PrintStateText(const json& reply, std::ostream& out) {
     out << "pending requests:" << (st["pending"].empty() ? " none" : "") << "\n";
     for (const auto& p : st["pending"]) {
       out << "  " << p.value("id", "?") << "  " << p.value("action", "?") << "  (owner "
-          << p.value("owner", "?") << ", deadline "
-          << Seconds(p.value("deadline_vtime_ns", json())) << ")\n";
+          << p.value("owner", "?") << ", deadline " << Seconds(p.value("deadline_vtime_ns", json()))
+          << ")\n";
     }
   }
   if (st.contains("timers") && st["timers"].is_array()) {
@@ -69,6 +69,69 @@ void PrintStateText(const json& reply, std::ostream& out) {
       out << "  " << t.value("id", "?") << "  " << t.value("transition", "?") << "  at "
           << Seconds(t.value("fire_at_vtime_ns", json())) << "\n";
     }
+  }
+}
+
+namespace {
+
+std::string Join(const json& a) {
+  if (!a.is_array() || a.empty()) return "none";
+  std::string s;
+  for (const auto& e : a) s += (s.empty() ? "" : ", ") + ValueText(e);
+  return s;
+}
+
+void PrintRequests(const json& p, const std::string& indent, std::ostream& out) {
+  const json in = p.value("in_flight", json::object());
+  for (const auto& q : in.value("requests", json::array())) {
+    out << indent << q.value("id", "?") << "  " << q.value("action", "?") << "  waiting "
+        << q.value("age_ms", int64_t{0}) << " ms (wall)";
+    if (q.contains("deadline_vtime_ns")) out << ", deadline " << Seconds(q["deadline_vtime_ns"]);
+    if (q.value("hung", false)) out << ", hung (the core no longer waits for it)";
+    out << "\n";
+  }
+}
+
+}  // namespace
+
+void PrintPluginText(const json& p, std::ostream& out) {
+  auto str = [&](const char* k) {
+    return p.contains(k) && p[k].is_string() ? p[k].get<std::string>() : std::string("-");
+  };
+  out << str("id") << "  " << str("version") << "  " << str("kind") << "  " << str("health");
+  std::string counts;
+  for (const char* k : {"hangs", "failures", "errors"}) {
+    const int64_t n = p.value(k, int64_t{0});
+    if (n != 0) counts += (counts.empty() ? "" : ", ") + std::to_string(n) + " " + k;
+  }
+  if (!counts.empty()) out << " (" << counts << ")";
+  out << "\n";
+  if (p.contains("serves")) {
+    out << "  serves: " << Join(p["serves"]);
+    if (p.contains("routes") && p["routes"].is_array() && !p["routes"].empty()) {
+      out << "  (route rules: " << Join(p["routes"]) << ")";
+    }
+    out << "\n";
+  } else {
+    out << "  actions: " << Join(p.value("actions", json::array())) << "\n";
+  }
+  const json in = p.value("in_flight", json::object());
+  const int64_t n = in.value("count", int64_t{0});
+  if (n > 0) {
+    out << "  in flight: " << n << " (oldest " << ValueText(in.value("oldest", json("-"))) << ", "
+        << in.value("oldest_age_ms", int64_t{0}) << " ms; " << in.value("hung", 0) << " hung)\n";
+    PrintRequests(p, "    ", out);
+  }
+}
+
+void PrintInFlightText(const json& plugins, std::ostream& out) {
+  size_t n = 0;
+  for (const auto& p : plugins) n += p.value("in_flight", json::object()).value("count", size_t{0});
+  out << "unanswered at plugins:" << (n == 0 ? " none" : "") << "\n";
+  for (const auto& p : plugins) {
+    if (p.value("in_flight", json::object()).value("count", 0) == 0) continue;
+    out << "  " << p.value("id", "?") << ":\n";
+    PrintRequests(p, "    ", out);
   }
 }
 

@@ -13,4 +13,14 @@ namespace hrc::ctl {
 
 void PrintStateText(const nlohmann::json& reply, std::ostream& out);
 
+// One plugin of plugins.list / daemon.status as `hrcctl plugins` prints it: id, version,
+// kind, health (with hangs, failures, errors when nonzero), then indented lines for the
+// actions it serves (with the route rules naming it) and its unanswered requests.
+void PrintPluginText(const nlohmann::json& plugin, std::ostream& out);
+
+// The requests plugins hold unanswered (plugins.list's in_flight), one line each: plugin,
+// id, action, wall age, and "hung" once the watchdog reported it. For `hrcctl state`,
+// whose model state lists only the model's pending requests, not verbal messages.
+void PrintInFlightText(const nlohmann::json& plugins, std::ostream& out);
+
 }  // namespace hrc::ctl

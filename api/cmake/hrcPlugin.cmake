@@ -8,7 +8,9 @@
 #   group/other write bits (the host refuses such files: docs/plugins.md).
 #   OUTPUT_DIR: where the .so lands in the build tree (default: HRC_PLUGIN_OUTPUT_DIR
 #   if set, else the current binary dir). Unless NO_INSTALL, installs it to
-#   HRC_PLUGIN_INSTALL_DIR (default: <libdir>/hrc/plugins).
+#   HRC_PLUGIN_INSTALL_DIR (default: lib/hrcd/plugins under the install prefix: the
+#   directory hrcd built with that prefix scans by default, /usr/lib/hrcd/plugins for
+#   /usr; docs/plugins.md, "Configuring it").
 include_guard(GLOBAL)
 
 set(HRC_PLUGIN_VERSION_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/hrc_plugin.map"
@@ -38,8 +40,8 @@ function(hrc_add_plugin name)
     VERBATIM)
   if(NOT P_NO_INSTALL)
     if(NOT HRC_PLUGIN_INSTALL_DIR)
-      include(GNUInstallDirs)
-      set(HRC_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/hrc/plugins")
+      # Not CMAKE_INSTALL_LIBDIR (lib64, lib/<multiarch>): one path, the daemon's default.
+      set(HRC_PLUGIN_INSTALL_DIR "lib/hrcd/plugins")
     endif()
     install(TARGETS ${name} LIBRARY DESTINATION "${HRC_PLUGIN_INSTALL_DIR}"
             PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE

@@ -19,7 +19,7 @@ file(REMOVE_RECURSE "${WORK_DIR}")
 set(prefix "${WORK_DIR}/prefix")
 run("install the SDK" ${CMAKE_COMMAND} --install "${HRC_BUILD_DIR}" --prefix "${prefix}"
     --component sdk)
-foreach(f include/hrc/plugin.h include/hrc/plugin.hpp lib/cmake/hrc/hrcConfig.cmake
+foreach(f bin/hrc-plugin-check include/hrc/plugin.h include/hrc/plugin.hpp lib/cmake/hrc/hrcConfig.cmake
           lib/cmake/hrc/hrcConfigVersion.cmake lib/cmake/hrc/hrcPlugin.cmake
           lib/cmake/hrc/hrc_plugin.map)
   if(NOT EXISTS "${prefix}/${f}")
@@ -36,8 +36,15 @@ if(NOT at GREATER -1)
 endif()
 run("build the skeleton" ${CMAKE_COMMAND} --build "${WORK_DIR}/build" -j2)
 
-set(so "${WORK_DIR}/build/skeleton.so")
-run("load the skeleton and run skeleton.echo" "${CHECK}" "${so}" --action skeleton.echo
+# hrc_add_plugin installs to lib/hrcd/plugins, the directory hrcd scans by default.
+run("install the skeleton" ${CMAKE_COMMAND} --install "${WORK_DIR}/build" --prefix "${prefix}")
+set(so "${prefix}/lib/hrcd/plugins/skeleton.so")
+if(NOT EXISTS "${so}")
+  message(FATAL_ERROR "the skeleton did not install to lib/hrcd/plugins (hrcd's default)")
+endif()
+# The installed hrc-plugin-check (the SDK's), not the build tree's.
+run("load the skeleton and run skeleton.echo" "${prefix}/bin/hrc-plugin-check" "${so}"
+    --action skeleton.echo
     --args "{\"x\":1}" --config "{\"greeting\":\"hi\"}")
 foreach(want "\"id\": \"example.skeleton\"" "completion 1.0 example.skeleton ok"
              "{\"config\":{\"greeting\":\"hi\"},\"echo\":{\"x\":1}}")

@@ -15,6 +15,11 @@ hrc_defaults(hrc_core)
 target_include_directories(hrc_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hrc_core PUBLIC ${_core_libs})
 target_compile_definitions(hrc_core PUBLIC HRCD_VERSION="${PROJECT_VERSION}")
+# One plugin path: the daemon's default plugin_dirs is where hrc_add_plugin installs
+# (api/cmake/hrcPlugin.cmake: lib/hrcd/plugins under the prefix). config.cc only, so no
+# other file's command line changes.
+set_property(SOURCE config.cc APPEND PROPERTY COMPILE_DEFINITIONS
+             HRCD_DEFAULT_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/lib/hrcd/plugins")
 
 hrc_test(core_events_test SOURCES events_test.cc LIBS hrc_core TIMEOUT 60)
 hrc_test(core_config_test SOURCES config_test.cc LIBS hrc_core TIMEOUT 60)

@@ -4,8 +4,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -243,8 +245,74 @@ Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::strin
     d.data_dir = Resolve(d.file, *v);
   }
   if (YAML::Node s = root["socket"]) {
-    if (!s.IsMap()) return InvalidArgument(Where(file, s, "socket") + ": expected {path, mode}");
-    HRC_RETURN_IF_ERROR(CheckKeys(file, s, "socket.", {"path", "mode"}));
+    if (!s.IsMap()) {
+      return InvalidArgument(Where(file, s, "socket") +
+                             ": expected a map {path, mode, max_clients, ...} "
+                             "(docs/protocol.md \"Limits and configuration\")");
+    }
+    rpc::ServerOptions& so = d.socket_options;
+    // Every socket field docs/protocol.md lists: name, where it goes, range.
+    struct Field {
+      const char* key;
+      uint64_t min, max;
+      std::function<void(uint64_t)> set;
+    };
+    const Field fields[] = {
+        {"max_line_bytes", 1024, uint64_t{64} << 20, [&](uint64_t v) { so.max_line_bytes = v; }},
+        {"max_depth", 1, 1024, [&](uint64_t v) { so.max_depth = v; }},
+        {"max_batch", 1, 10000, [&](uint64_t v) { so.max_batch = v; }},
+        {"max_clients", 1, 65536, [&](uint64_t v) { so.max_clients = v; }},
+        {"reserved_clients", 0, 65535, [&](uint64_t v) { so.reserved_clients = v; }},
+        {"max_inflight_per_client", 1, 65536,
+         [&](uint64_t v) { so.max_inflight_per_client = v; }},
+        {"max_control_inflight_per_client", 1, 65536,
+         [&](uint64_t v) { so.max_control_inflight_per_client = v; }},
+        {"max_control_inflight", 1, 1000000, [&](uint64_t v) { so.max_control_inflight = v; }},
+        {"subscriber_queue", 1, 1000000, [&](uint64_t v) { so.subscriber_queue = v; }},
+        {"drop_grace_ms", 0, 600000, [&](uint64_t v) { so.drop_grace_ms = static_cast<int>(v); }},
+        {"max_range_limit", 1, 100000, [&](uint64_t v) { so.max_range_limit = v; }},
+        {"dedup_entries", 1, 10000000, [&](uint64_t v) { so.dedup_entries = v; }},
+        {"threads", 1, 64, [&](uint64_t v) { so.threads = static_cast<int>(v); }},
+        {"line_timeout_ms", 0, 3600000,
+         [&](uint64_t v) { so.line_timeout_ms = static_cast<int>(v); }},
+        {"idle_timeout_ms", 0, 86400000,
+         [&](uint64_t v) { so.idle_timeout_ms = static_cast<int>(v); }},
+    };
+    std::set<std::string> known = {"path", "mode"};
+    for (const Field& f : fields) known.insert(f.key);
+    HRC_RETURN_IF_ERROR(CheckKeys(file, s, "socket.", known));
+    for (const Field& f : fields) {
+      YAML::Node n = s[f.key];
+      if (!n) continue;
+      const std::string field = std::string("socket.") + f.key;
+      auto v = GetUint(file, n, field);
+      if (!v.ok()) return v.status();
+      if (*v < f.min || *v > f.max) {
+        return InvalidArgument(Where(file, n, field) + ": must be " + std::to_string(f.min) +
+                               ".." + std::to_string(f.max) + ", got " + std::to_string(*v) +
+                               (f.min == 0 && std::string(f.key).find("timeout") !=
+                                                  std::string::npos
+                                    ? " (0 turns it off)"
+                                    : ""));
+      }
+      f.set(*v);
+    }
+    if (so.reserved_clients >= so.max_clients) {
+      YAML::Node n = s["reserved_clients"] ? s["reserved_clients"] : s["max_clients"];
+      return InvalidArgument(Where(file, n, "socket.reserved_clients") + ": " +
+                             std::to_string(so.reserved_clients) +
+                             " must be below socket.max_clients (" +
+                             std::to_string(so.max_clients) +
+                             "): the reserved slots are the last of max_clients");
+    }
+    if (so.max_control_inflight_per_client > so.max_inflight_per_client) {
+      YAML::Node n = s["max_control_inflight_per_client"] ? s["max_control_inflight_per_client"]
+                                                          : s["max_inflight_per_client"];
+      return InvalidArgument(Where(file, n, "socket.max_control_inflight_per_client") + ": " +
+                             std::to_string(so.max_control_inflight_per_client) +
+                             " must not exceed socket.max_inflight_per_client (" +
+                             std::to_string(so.max_inflight_per_client) + ")");
+    }
     if (s["path"]) {
       auto v = GetString(file, s, "path", "socket.path");
       if (!v.ok()) return v.status();
@@ -306,6 +374,22 @@ Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::strin
       if (!v.ok()) return v.status();
       d.propose_deadline_ms = *v;
     }
+  }
+  const bool explicit_control_inflight =
+      root["socket"] && root["socket"].IsMap() && root["socket"]["max_control_inflight"];
+  if (!explicit_control_inflight && d.socket_options.max_control_inflight >= d.queue_bound) {
+    // Not set: half of a small queue.bound (docs/protocol.md "Limits and configuration").
+    d.socket_options.max_control_inflight = std::max<uint64_t>(1, d.queue_bound / 2);
+  }
+  if (d.socket_options.max_control_inflight >= d.queue_bound) {
+    YAML::Node n = explicit_control_inflight ? root["socket"]["max_control_inflight"]
+                   : root["queue"]           ? root["queue"]["bound"]
+                                             : root;
+    return InvalidArgument(
+        Where(file, n, "socket.max_control_inflight") + ": " +
+        std::to_string(d.socket_options.max_control_inflight) + " must be below queue.bound (" +
+        std::to_string(d.queue_bound) +
+        ") so that socket clients can never fill the core's queue; lower it or raise queue.bound");
   }
   if (YAML::Node p = root["plugin_dirs"]) {
     if (!p.IsSequence()) return InvalidArgument(Where(file, p, "plugin_dirs") +
@@ -376,6 +460,14 @@ Result<std::string> LocateConfig(const Overrides& o) {
                   "/etc/hrcd/hrcd.yaml and ./config/hrcd.yaml)");
 }
 
+std::string DefaultPluginDir() {
+#ifdef HRCD_DEFAULT_PLUGIN_DIR
+  return HRCD_DEFAULT_PLUGIN_DIR;  // daemon/core/CMakeLists.txt, from the install prefix
+#else
+  return "/usr/lib/hrcd/plugins";
+#endif
+}
+
 Result<DaemonConfig> LoadConfig(const Overrides& o) {
   auto path = LocateConfig(o);
   if (!path.ok()) return path.status();
@@ -416,7 +508,24 @@ nlohmann::json DaemonConfig::ToJson() const {
   nlohmann::json j;
   j["file"] = file;
   j["data_dir"] = data_dir;
-  j["socket"] = {{"path", socket_path}, {"mode", socket_mode}};
+  const rpc::ServerOptions& so = socket_options;
+  j["socket"] = {{"path", socket_path},
+                 {"mode", socket_mode},
+                 {"max_line_bytes", so.max_line_bytes},
+                 {"max_depth", so.max_depth},
+                 {"max_batch", so.max_batch},
+                 {"max_clients", so.max_clients},
+                 {"reserved_clients", so.reserved_clients},
+                 {"max_inflight_per_client", so.max_inflight_per_client},
+                 {"max_control_inflight_per_client", so.max_control_inflight_per_client},
+                 {"max_control_inflight", so.max_control_inflight},
+                 {"subscriber_queue", so.subscriber_queue},
+                 {"drop_grace_ms", so.drop_grace_ms},
+                 {"max_range_limit", so.max_range_limit},
+                 {"dedup_entries", so.dedup_entries},
+                 {"threads", so.threads},
+                 {"line_timeout_ms", so.line_timeout_ms},
+                 {"idle_timeout_ms", so.idle_timeout_ms}};
   j["control_uids"] = control_uids;
   j["durability"] = DurabilityName(durability);
   j["snapshot"] = {{"every_events", snapshot_every_events},

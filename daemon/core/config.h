@@ -19,9 +19,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "daemon/rpc/server.h"
 #include "hrc/status.hpp"
 
 namespace hrc::core {
+
+// "<CMAKE_INSTALL_PREFIX>/lib/hrcd/plugins": the default plugin directory, the same path
+// hrc_add_plugin installs to (api/cmake/hrcPlugin.cmake; docs/plugins.md).
+std::string DefaultPluginDir();
 
 // One action-routing rule of the cell: an action name, or a prefix ending in
 // '.' or '*' ("perception." and "perception.*" both match "perception.track_hands"),
@@ -59,6 +64,13 @@ struct DaemonConfig {
   std::string data_dir = "/var/lib/hrcd";  // `data_dir`. Default: /var/lib/hrcd
   std::string socket_path;                 // `socket.path`. Default: <data_dir>/hrcd.sock
   uint32_t socket_mode = 0660;             // `socket.mode` (octal string or int). Default: 0660
+  // The other fields of `socket:` (max_line_bytes, max_depth, max_batch, max_clients,
+  // reserved_clients, max_inflight_per_client, max_control_inflight_per_client,
+  // max_control_inflight, subscriber_queue, drop_grace_ms, max_range_limit, dedup_entries,
+  // threads, line_timeout_ms, idle_timeout_ms), with rpc::ServerOptions' defaults
+  // (daemon/rpc/server.h, docs/protocol.md "Limits and configuration"). Its path, mode and
+  // allowed_uids are not read from here: socket_path, socket_mode and control_uids are.
+  rpc::ServerOptions socket_options;
   // `control_uids`: uids allowed to call control methods. Default: empty, which
   // means only the daemon's own uid (and root).
   std::vector<uint32_t> control_uids;
@@ -68,8 +80,9 @@ struct DaemonConfig {
   uint64_t queue_bound = 4096;             // `queue.bound`: max queued proposals. Default: 4096
   uint64_t propose_deadline_ms = 2000;     // `queue.propose_deadline_ms`. Default: 2000
   // `plugin_dirs`: directories searched for plugin .so files, relative to this
-  // file. Default: ["/usr/lib/hrcd/plugins"].
-  std::vector<std::string> plugin_dirs = {"/usr/lib/hrcd/plugins"};
+  // file. Default: [DefaultPluginDir()] = ["<install prefix>/lib/hrcd/plugins"]
+  // ("/usr/lib/hrcd/plugins" for a /usr install), where hrc_add_plugin installs plugins.
+  std::vector<std::string> plugin_dirs = {DefaultPluginDir()};
   uint64_t watchdog_hang_ms = 5000;  // `watchdog.hang_ms`. Default: 5000
   uint32_t watchdog_max_hangs = 3;   // `watchdog.max_hangs`: then stop dispatching. Default: 3
   std::string log_level = "info";    // `log_level`: trace|debug|info|warn|error. Default: info

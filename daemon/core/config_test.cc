@@ -132,5 +132,108 @@ TEST(ConfigRepo, ShippedConfigParses) {
   EXPECT_FALSE(c->cell.model_text.empty());
 }
 
+// Issue 9, defect 5: every socket field docs/protocol.md lists is accepted (it once refused
+// `max_clients` as unknown), range-checked with file:line, and written back by ToJson for the
+// run-start record.
+TEST_F(ConfigTest, EverySocketFieldParsesAndIsRecorded) {
+  Write("cells/c.yaml", "model: ../model.yaml\n");
+  const std::string text =
+      "cell: cells/c.yaml\n"
+      "socket:\n"
+      "  path: s.sock\n"
+      "  mode: \"0600\"\n"
+      "  max_line_bytes: 65536\n"
+      "  max_depth: 32\n"
+      "  max_batch: 16\n"
+      "  max_clients: 512\n"
+      "  reserved_clients: 16\n"
+      "  max_inflight_per_client: 32\n"
+      "  max_control_inflight_per_client: 4\n"
+      "  max_control_inflight: 2048\n"
+      "  subscriber_queue: 4096\n"
+      "  drop_grace_ms: 500\n"
+      "  max_range_limit: 500\n"
+      "  dedup_entries: 10000\n"
+      "  threads: 4\n"
+      "  line_timeout_ms: 5000\n"
+      "  idle_timeout_ms: 0\n";
+  Overrides o;
+  o.config_file = Write("hrcd.yaml", text);
+  auto c = LoadConfig(o);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  const rpc::ServerOptions& so = c->socket_options;
+  EXPECT_EQ(so.max_line_bytes, 65536u);
+  EXPECT_EQ(so.max_depth, 32u);
+  EXPECT_EQ(so.max_batch, 16u);
+  EXPECT_EQ(so.max_clients, 512u);
+  EXPECT_EQ(so.reserved_clients, 16u);
+  EXPECT_EQ(so.max_inflight_per_client, 32u);
+  EXPECT_EQ(so.max_control_inflight_per_client, 4u);
+  EXPECT_EQ(so.max_control_inflight, 2048u);
+  EXPECT_EQ(so.subscriber_queue, 4096u);
+  EXPECT_EQ(so.drop_grace_ms, 500);
+  EXPECT_EQ(so.max_range_limit, 500u);
+  EXPECT_EQ(so.dedup_entries, 10000u);
+  EXPECT_EQ(so.threads, 4);
+  EXPECT_EQ(so.line_timeout_ms, 5000);
+  EXPECT_EQ(so.idle_timeout_ms, 0);
+  EXPECT_EQ(c->socket_mode, 0600u);
+  auto j = c->ToJson()["socket"];
+  EXPECT_EQ(j["max_clients"], 512);
+  EXPECT_EQ(j["reserved_clients"], 16);
+  EXPECT_EQ(j["max_control_inflight"], 2048);
+  EXPECT_EQ(j["line_timeout_ms"], 5000);
+  EXPECT_EQ(j["idle_timeout_ms"], 0);
+  EXPECT_EQ(j["threads"], 4);
+  EXPECT_EQ(j.size(), 17u);  // path, mode and the 15 limits
+
+  // Defaults: exactly rpc::ServerOptions', and recorded too.
+  o.config_file = Write("plain.yaml", "cell: cells/c.yaml\n");
+  auto d = LoadConfig(o);
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  const rpc::ServerOptions defaults;
+  EXPECT_EQ(d->socket_options.max_clients, defaults.max_clients);
+  EXPECT_EQ(d->socket_options.reserved_clients, defaults.reserved_clients);
+  EXPECT_EQ(d->socket_options.line_timeout_ms, defaults.line_timeout_ms);
+  EXPECT_EQ(d->socket_options.idle_timeout_ms, defaults.idle_timeout_ms);
+  EXPECT_EQ(d->ToJson()["socket"]["max_clients"], 256);
+  EXPECT_EQ(d->socket_options.max_control_inflight, defaults.max_control_inflight);
+
+  // A small queue.bound without max_control_inflight: half of it, not an error.
+  o.config_file = Write("small.yaml", "cell: cells/c.yaml\nqueue:\n  bound: 512\n");
+  auto small = LoadConfig(o);
+  ASSERT_TRUE(small.ok()) << small.status().ToString();
+  EXPECT_EQ(small->socket_options.max_control_inflight, 256u);
+  EXPECT_EQ(small->ToJson()["socket"]["max_control_inflight"], 256);
+}
+
+TEST_F(ConfigTest, SocketFieldErrorsNameFileLineAndRange) {
+  struct Case {
+    std::string yaml;
+    std::string says;
+  } cases[] = {
+      {"socket:\n  max_clients: 0\n", ":2: socket.max_clients: must be 1..65536, got 0"},
+      {"socket:\n  max_clients: lots\n", ":2: socket.max_clients: expected a non-negative"},
+      {"socket:\n  threads: 1000\n", ":2: socket.threads: must be 1..64"},
+      {"socket:\n  max_clients: 8\n  reserved_clients: 8\n",
+       ":3: socket.reserved_clients: 8 must be below socket.max_clients (8)"},
+      {"socket:\n  max_control_inflight: 5000\n",
+       ":2: socket.max_control_inflight: 5000 must be below queue.bound (4096)"},
+      {"queue:\n  bound: 512\nsocket:\n  max_control_inflight: 512\n",
+       ":4: socket.max_control_inflight: 512 must be below queue.bound (512)"},
+      {"socket:\n  max_inflight_per_client: 4\n  max_control_inflight_per_client: 8\n",
+       ":3: socket.max_control_inflight_per_client: 8 must not exceed"},
+      {"socket:\n  max_client: 5\n", ":2: socket.max_client: unknown field (known: "},
+      {"socket:\n  line_timeout_ms: -1\n", ":2: socket.line_timeout_ms: expected a non-negative"},
+  };
+  for (const Case& c : cases) {
+    std::string f = Write("bad.yaml", c.yaml);
+    auto r = ParseDaemonConfig(c.yaml, f);
+    ASSERT_FALSE(r.ok()) << c.yaml;
+    EXPECT_NE(r.status().message().find(f + c.says), std::string::npos)
+        << r.status().message() << "\n  expected: " << c.says;
+  }
+}
+
 }  // namespace
 }  // namespace hrc::core

@@ -26,8 +26,11 @@ for _ in $(seq 1 100); do
   sleep 0.1
 done
 [[ -n $out ]] || fail "no answer from hrcctl plugins"
+# `hrcctl plugins`: "id  version  kind  health", then "  serves: <actions>" (docs/plugins.md).
 line=$(grep -E '^example\.skeleton ' <<<"$out") || fail "example.skeleton not listed: $out"
-[[ $line == *" ok "* && $line == *skeleton.echo* ]] || fail "skeleton not healthy or no action: $line"
+serves=$(grep -A1 -E '^example\.skeleton ' <<<"$out" | tail -n 1)
+[[ $line == *" ok" && $serves == *"serves: "*skeleton.echo* ]] ||
+  fail "skeleton not healthy or no action: $line / $serves"
 for id in hrc.speech.console sim.script; do
   grep -qE "^$id " <<<"$out" || fail "$id not listed: $out"
 done

@@ -23,6 +23,7 @@
 #include <map>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include "daemon/core/events.h"
 #include "tests/e2e_log.h"
@@ -39,7 +40,8 @@ struct Log {
   bool finished = false;
   std::vector<json> discards;                 // discard payloads
   std::map<std::string, std::string> action;  // request id -> action (from step records)
-  std::vector<std::string> timers;            // timer_fired ids ("timer": the request id)
+  std::vector<std::tuple<uint64_t, int64_t, std::string>> timer_vtimes;  // seq, vtime, id
+  std::vector<std::string> timers;  // timer_fired ids ("timer": the request id)
   std::vector<std::pair<uint64_t, std::string>> commands;  // operator_command seq, name
   uint64_t shutdown_seq = 0;
   size_t messages = 0;
@@ -59,6 +61,7 @@ Log Read(const fs::path& dir) {
       l.discards.push_back(p);
     } else if (r.type == rt::kTimerFired) {
       l.timers.push_back(p.value("timer", ""));
+      l.timer_vtimes.emplace_back(r.seq, p.value("vtime", int64_t{0}), p.value("timer", ""));
     } else if (r.type == rt::kOperatorCommand) {
       l.commands.emplace_back(r.seq, p.value("name", ""));
     } else if (r.type == rt::kShutdown && l.shutdown_seq == 0) {
@@ -114,9 +117,10 @@ class PluginFaultsTest : public ::testing::Test {
         << "cell: " << cell.string() << "\n";
   }
 
-  void Start() {
+  void Start(const std::vector<std::string>& extra = {}) {
     std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
                                      (dir_ / "hrcd.yaml").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
     pid_ = e2e::SpawnLogged(args, dir_ / "hrcd.log");
     ASSERT_GT(pid_, 0);
     for (int i = 0; i < 2000 && !e2e::Connectable(dir_ / "s.sock"); ++i) {
@@ -229,10 +233,15 @@ TEST_F(PluginFaultsTest, AMessageNeverAnsweredDoesNotFreezeTheCell) {
   EXPECT_EQ(Stop(), 0) << Slurp(dir_ / "hrcd.log");
 }
 
-TEST_F(PluginFaultsTest, AnActionNeverAnsweredTimesOutInVirtualTime) {
+class PluginFaultsClock : public PluginFaultsTest, public ::testing::WithParamInterface<bool> {};
+
+// Virtual time, and --realtime (20 virtual s per wall s: the 40 s deadline is 2 s of wall
+// time), where Advance paces each step to the wall clock.
+TEST_P(PluginFaultsClock, AnActionNeverAnsweredTimesOutAtItsDeadline) {
   Configure("  motion.hold_tabletop: test.faulty\n  speech.say: hrc.speech.console\n", "never", 200,
             3);
-  Start();
+  Start(GetParam() ? std::vector<std::string>{"--realtime", "--time-scale", "20"}
+                   : std::vector<std::string>{});
   // The model's 30 s deadline for motion.hold_tabletop fires once the watchdog let go.
   std::string hold;
   ASSERT_TRUE(WaitLog([&](const Log& l) {
@@ -251,8 +260,15 @@ TEST_F(PluginFaultsTest, AnActionNeverAnsweredTimesOutInVirtualTime) {
     hang |= d.value("kind", "") == "hang" && d.value("request", "") == hold;
   }
   EXPECT_TRUE(hang) << "no hang record for " << hold;
+  for (const auto& [seq, vtime, timer] : l.timer_vtimes) {
+    if (timer == hold) {
+      EXPECT_EQ(vtime, int64_t{40} * 1000000000) << "seq " << seq;  // 10 s + 30 s
+    }
+  }
   EXPECT_EQ(Stop(), 0) << Slurp(dir_ / "hrcd.log");
 }
+INSTANTIATE_TEST_SUITE_P(VirtualAndRealtime, PluginFaultsClock, ::testing::Bool(),
+                         [](const auto& i) { return i.param ? "Realtime" : "Virtual"; });
 
 // Issue 10 (same area): a request routed to the WORLD, answered after its deadline (the
 // script holds the tabletop after 35 s; the model's deadline is 30 s), times out at the

@@ -10,12 +10,16 @@
 #include "daemon/core/core.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/un.h>
 
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <thread>
 #include <tuple>
+#include <unordered_map>
+
+#include "daemon/model/digest.h"
 
 namespace hrc::core {
 namespace {
@@ -31,6 +35,40 @@ int64_t WallNs() {
 
 host::RequestId ToHost(RequestId id) { return {id.seq, id.index}; }
 
+// The largest payload the log takes (store::Options::max_payload_bytes, which the core
+// leaves at its default). Every input is measured against it where it is accepted, after
+// canonical encoding, so that no input can make an append fail (docs/events.md, "Limits").
+const size_t kMaxPayload = store::Options{}.max_payload_bytes;
+// What the core adds to an input after it is measured: the counter (up to 20 digits).
+constexpr size_t kAssignedSlack = 32;
+// A refused input's detail in its discard record is cut to this many bytes.
+constexpr size_t kDetailBytes = 4096;
+// Client request_ids the core remembers (docs/protocol.md, "Idempotency"): the newest
+// this many by seq, the same before and after a restart (the checkpoint carries them).
+constexpr size_t kDedupRetention = 8192;
+
+// The encoded size of an input once the core has stamped it.
+size_t InputBytes(const InputEvent& in) { return Encode(ToJson(in)).size() + kAssignedSlack; }
+
+// A JSON value's text cut to kDetailBytes, for a discard record's "detail".
+json CutDetail(const json& j) {
+  std::string t = j.dump();
+  if (t.size() <= kDetailBytes) return j;
+  return t.substr(0, kDetailBytes) + "...";
+}
+
+// The socket method an input of `type`/`name` came from (for messages about request_ids).
+std::string MethodOf(uint16_t type, const std::string& name) {
+  if (type == rt::kHumanSignal) return "human.signal";
+  if (type == rt::kOperatorCommand) return name == "run.new" ? "run.new" : "cell." + name;
+  return std::string(TypeName(type));
+}
+
+// docs/events.md "request_fingerprint": hex SHA-256 of "<method> <canonical params>".
+std::string Fingerprint(const std::string& method, const json& params) {
+  return model::digest::Hex(model::digest::Sha256Raw(method + " " + Encode(params)));
+}
+
 const char* ClassName(uint16_t type) {
   switch (ClassOf(type)) {
     case RecordClass::kInput: return "input";
@@ -44,6 +82,35 @@ const char* ClassName(uint16_t type) {
 
 std::string SnapshotKey(const std::string& model_hash) {
   return model_hash + "/HRCMS1/" + HRCD_VERSION;
+}
+
+std::string CheckpointKey() { return std::string("core-checkpoint/1/") + HRCD_VERSION; }
+
+host::HostOptions HostOptionsOf(const DaemonConfig& config) {
+  host::HostOptions ho;
+  for (const auto& d : config.plugin_dirs) ho.plugin_dirs.emplace_back(d);
+  ho.plugin_config = config.cell.plugin_config;
+  for (const auto& r : config.cell.routes) {
+    std::string rule = r.match;
+    if (!rule.empty() && rule.back() == '*') rule.pop_back();
+    ho.routes[rule] = r.plugin;
+  }
+  ho.hang_timeout = std::chrono::milliseconds(config.watchdog_hang_ms);
+  ho.max_hangs = static_cast<int>(config.watchdog_max_hangs);
+  return ho;
+}
+
+Result<std::vector<host::PluginInfo>> ValidatePlugins(const DaemonConfig& config) {
+  auto infos = host::PluginHost::Validate(HostOptionsOf(config));
+  if (!infos.ok()) return infos.status().Prefixed("loading plugins");
+  const std::string& w = config.cell.world_plugin;
+  if (!w.empty() && std::none_of(infos->begin(), infos->end(), [&](const host::PluginInfo& i) {
+        return i.id == w && i.kind == HRC_KIND_WORLD;
+      })) {
+    return FailedPrecondition(config.cell.file + ": world: plugin '" + w +
+                              "' is not a loaded hrc.world/1 plugin (check plugin_dirs)");
+  }
+  return infos;
 }
 
 json EventJson(const store::Record& r) {
@@ -85,6 +152,47 @@ class Core::Impl {
   uint64_t run = 0;
   uint64_t run_start_seq = 0;
 
+  // What a restart needs besides the model state, kept by the core thread as it folds and
+  // written beside each snapshot as the checkpoint (docs/events.md, "Checkpoint"), so
+  // that Open reads only the log after it.
+  int64_t run_vtime = 0;        // the current run start's virtual time
+  std::string run_model_hash;   // and its recorded model hash
+  uint64_t last_input_seq = 0;  // the newest input (or run start) folded
+  int64_t last_vtime = 0;       // its virtual time
+  std::vector<json> world_events;              // this run's inputs from the world (Resume)
+  std::map<std::string, json> requests_by_id;  // "seq.index" -> request json (this run)
+
+  // Records an input folded at `seq` for a restart: its time, and for the world's own
+  // inputs the event World::Resume replays (an action result names its request).
+  void TrackInput(const InputEvent& e, uint64_t seq) {
+    last_input_seq = seq;
+    last_vtime = e.vtime;
+    if (world.empty() || e.source != world) return;
+    json w = {{"type", std::string(TypeName(e.type))}, {"vtime", e.vtime},
+              {"name", e.name}, {"args", e.args}};
+    if (e.type == rt::kActionResult) {
+      std::string id = e.request.ToString();
+      w["request"] = id;
+      w["outcome"] = e.outcome;
+      auto q = requests_by_id.find(id);
+      if (q != requests_by_id.end()) {
+        w["action"] = q->second.value("action", "");
+        w["args"] = q->second.contains("args") ? q->second["args"] : json::object();
+      }
+    }
+    world_events.push_back(std::move(w));
+  }
+  // Records the requests a step record issued.
+  void TrackStep(const json& body) {
+    auto r = body.find("requests");
+    if (r == body.end() || !r->is_array()) return;
+    for (const auto& q : *r) requests_by_id[q.value("id", "")] = q;
+  }
+  void Track(const InputEvent& in, uint64_t seq, const StepRecord& s) {
+    TrackInput(in, seq);
+    TrackStep(s.body);
+  }
+
   // queue
   std::mutex qmu;
   std::condition_variable qcv;
@@ -98,10 +206,55 @@ class Core::Impl {
   std::set<RequestId> messages_in_flight;  // qmu
   std::set<RequestId> nonworld_in_flight;  // qmu
   std::set<RequestId> expired;             // core-cancelled ids; qmu
+  // Ids the host's watchdog reported as hangs (accepted, never answered): no longer waited
+  // for when settling (docs/plugins.md, "The watchdog"); a late answer still arrives. qmu
+  std::set<RequestId> released_messages;
+  std::set<RequestId> released_nonworld;
 
   // core-thread only
   std::vector<Item> ready;
-  std::map<std::string, json> dedup;  // client_request_id -> {seq, outcome, reason}
+  // The core's request_id table (docs/protocol.md, "Idempotency"): what each remembered
+  // client request_id was for and its first answer; the newest kDedupRetention by seq.
+  struct DedupEntry {
+    uint64_t seq = 0;
+    bool accepted = true;
+    std::string reason;
+    uint16_t type = 0;        // the input's record type and name: all a log written
+    std::string name;         // before request_fingerprint lets the core compare
+    std::string fingerprint;  // "" in such logs
+  };
+  std::unordered_map<std::string, DedupEntry> dedup;
+  std::map<uint64_t, std::string> dedup_order;  // seq -> request_id, oldest first
+
+  void Remember(const std::string& rid, DedupEntry e) {
+    auto old = dedup.find(rid);
+    if (old != dedup.end()) dedup_order.erase(old->second.seq);
+    dedup_order[e.seq] = rid;
+    dedup[rid] = std::move(e);
+    while (dedup.size() > kDedupRetention) {
+      dedup.erase(dedup_order.begin()->second);
+      dedup_order.erase(dedup_order.begin());
+    }
+  }
+
+  // The answer for a request whose request_id is remembered: the first answer when it is
+  // the same request, else -32602 naming what the request_id was used for.
+  Result<rpc::ControlReply> DedupAnswer(const InputEvent& in, const DedupEntry& d) const {
+    const bool same = !d.fingerprint.empty() && !in.request_fingerprint.empty()
+                          ? d.fingerprint == in.request_fingerprint
+                          : d.type == in.type && d.name == in.name;
+    if (!same) {
+      return InvalidArgument("request_id \"" + in.client_request_id + "\" was already used for " +
+                             MethodOf(d.type, d.name) + " at seq " + std::to_string(d.seq) +
+                             "; use a fresh request_id (nothing was appended)");
+    }
+    rpc::ControlReply r;
+    r.seq = d.seq;
+    r.outcome =
+        d.accepted ? rpc::ControlReply::Outcome::kAccepted : rpc::ControlReply::Outcome::kIgnored;
+    r.reason = d.reason;
+    return r;
+  }
   std::atomic<bool> paused{false};  // written by the core thread, read by Status()
   bool idle_told = false;
   uint64_t since_snapshot = 0;
@@ -323,7 +476,33 @@ class Core::Impl {
   }
 
   // Folds `ready` (sorted) as one group commit and releases its effects.
+  // The store went read-only (disk full at a segment roll, docs/log-format.md): nothing
+  // can be recorded, so nothing is folded; reads go on from the durable view. A socket
+  // request gets -32003 (kUnavailable), a plugin's input an error line (issue 9, defect 7).
+  bool ReadOnly() const { return store->health().state == store::HealthState::kReadOnly; }
+  hrc::Status ReadOnlyError() const {
+    return Unavailable("the disk is full: the log is read-only and appends are refused (" +
+                       store->health().status.message() +
+                       "); nothing was appended; free space and restart hrcd");
+  }
+  void RefuseReadOnly() {
+    for (auto& it : ready) {
+      if (it.done) {
+        (*it.done)(ReadOnlyError());
+      } else {
+        spdlog::error("core: {} from {} not recorded: {}", TypeName(it.input.type), it.input.source,
+                      ReadOnlyError().message());
+      }
+    }
+    ready.clear();
+  }
+
   hrc::Status FoldReady() {
+    if (ReadOnly()) {
+      RefuseReadOnly();
+      return hrc::Status::Ok();
+    }
+    const bool paused_at_start = paused;
     // Order: virtual time, source, then for action results their request id — several
     // results of one plugin at one virtual time (two agents' allocation answers) arrive in
     // thread order, which must not reach the log — then arrival (one source's own proposals
@@ -342,11 +521,43 @@ class Core::Impl {
     }
     std::vector<std::pair<uint16_t, std::string>> recs;
     std::vector<Effects> effects;
-    std::vector<std::pair<rpc::ControlDone, json>> dup_answers;
+    std::vector<std::pair<rpc::ControlDone, Result<rpc::ControlReply>>> dup_answers;
     uint64_t next_seq = store->last_seq() + 1;
+    // An input that would not fit the log: a socket client gets the error, a plugin's
+    // input is recorded as a discard record naming the sizes (nothing of it is folded).
+    auto refuse = [&](Item& it, size_t bytes, const char* what) {
+      const std::string why = std::string("the ") + what + " encodes to " +
+                              std::to_string(bytes) + " bytes, above the log's " +
+                              std::to_string(kMaxPayload) + "-byte payload limit";
+      spdlog::error("core: refusing a {} from {}: {}", TypeName(it.input.type), it.input.source,
+                    why);
+      if (it.done) {
+        (*it.done)(InvalidArgument(MethodOf(it.input.type, it.input.name) + ": " + why +
+                                   "; nothing was appended"));
+        it.done.reset();
+        return;
+      }
+      json n = {{"kind", "refused"},         {"plugin", it.input.source},
+                {"message", why + "; this input was not recorded"},
+                {"bytes", bytes},            {"limit", kMaxPayload},
+                {"detail", CutDetail(ToJson(it.input))}, {"vtime", it.input.vtime}};
+      recs.emplace_back(rt::kDiscard, Encode(n));
+      ++next_seq;
+    };
     for (auto& it : ready) {
       if (it.kind == Item::kNotice) {
-        recs.emplace_back(rt::kDiscard, Encode(it.notice));
+        std::string bytes = Encode(it.notice);
+        if (bytes.size() > kMaxPayload) {
+          // A notice quotes what it is about; a huge quote is cut, never the append.
+          const size_t was = bytes.size();
+          it.notice["detail"] = CutDetail(it.notice.value("detail", json()));
+          if (it.notice.value("message", "").size() > kDetailBytes) {
+            it.notice["message"] = it.notice["message"].get<std::string>().substr(0, kDetailBytes);
+          }
+          it.notice["detail_bytes"] = was;
+          bytes = Encode(it.notice);
+        }
+        recs.emplace_back(rt::kDiscard, std::move(bytes));
         ++next_seq;
         continue;
       }
@@ -354,11 +565,17 @@ class Core::Impl {
       if (!in.client_request_id.empty()) {
         auto d = dedup.find(in.client_request_id);
         if (d != dedup.end()) {
-          if (it.done) dup_answers.emplace_back(std::move(*it.done), d->second);
+          if (it.done) dup_answers.emplace_back(std::move(*it.done), DedupAnswer(in, d->second));
           continue;
         }
       }
       if (it.control == "run.new") {
+        // The run start carries the whole config and model text: measured before anything
+        // of the new run is done, like any input (docs/events.md, "Limits").
+        if (const size_t n = Encode(ToJson(MakeRunStart())).size(); n > kMaxPayload) {
+          refuse(it, n, "run_start record of the new run");
+          continue;
+        }
         hrc::Status st = NewRunRecords(&recs, &effects, &next_seq);
         if (!st.ok()) {
           if (it.done) (*it.done)(st);
@@ -366,6 +583,7 @@ class Core::Impl {
         }
       }
       const uint64_t seq = next_seq;
+      const bool paused_before = paused;
       std::string control_ignored;  // a pause of a paused cell, a resume of a running one
       if (it.control == "pause" || it.control == "resume") {
         const bool want = it.control == "pause";
@@ -375,9 +593,29 @@ class Core::Impl {
         }
         paused = want;
       }
-      recs.emplace_back(in.type, Encode(ToJson(in)));
+      std::string input_bytes = Encode(ToJson(in));
+      if (input_bytes.size() > kMaxPayload) {
+        // Checked where each input is accepted (Control, OnProposal, OnCompletion); this
+        // is the last guard, so that no input can fail the group commit.
+        paused = paused_before;
+        refuse(it, input_bytes.size(), "input");
+        continue;
+      }
+      model::State state_before = state;
+      recs.emplace_back(in.type, std::move(input_bytes));
       StepRecord s = Fold(*model, &state, ToModelInput(in, seq), &scratch);
-      recs.emplace_back(rt::kStep, Encode(ToJson(s)));
+      std::string step_bytes = Encode(ToJson(s));
+      if (step_bytes.size() > kMaxPayload) {
+        // A step's size is the model's (texts and args are filled from integer fields,
+        // daemon/model/step.cc), not the input's; a model whose step outgrows the log's
+        // limit has its input refused and the fold undone, not the daemon stopped.
+        recs.pop_back();
+        state = std::move(state_before);
+        paused = paused_before;
+        refuse(it, step_bytes.size(), "step record of this input");
+        continue;
+      }
+      recs.emplace_back(rt::kStep, std::move(step_bytes));
       next_seq += 2;
       Effects e = EffectsOf(s);
       const bool ignored = s.body.value("ignored", false);
@@ -390,12 +628,11 @@ class Core::Impl {
         e.reply.reason = control_ignored;
       }
       if (!in.client_request_id.empty()) {
-        dedup[in.client_request_id] = {
-            {"seq", seq},
-            {"outcome", e.reply.outcome == rpc::ControlReply::Outcome::kAccepted ? "accepted"
-                                                                               : "ignored"},
-            {"reason", e.reply.reason}};
+        Remember(in.client_request_id,
+                 {seq, e.reply.outcome == rpc::ControlReply::Outcome::kAccepted, e.reply.reason,
+                  in.type, in.name, in.request_fingerprint});
       }
+      Track(in, seq, s);
       if (it.control == "abort") {
         for (const auto& p : state.pending) e.cancel.push_back({p.id.seq, p.id.index});
       }
@@ -413,18 +650,23 @@ class Core::Impl {
     ready.clear();
     if (!recs.empty()) {
       auto first = AppendDurable(recs);
+      if (!first.ok() && ReadOnly()) {
+        // Disk full at a segment roll: the store refuses whole batches, so nothing of this
+        // one is in the log and nothing of it is released. The folded state is ahead of
+        // the log; it is never published or snapshotted (MaybeSnapshot) until a restart.
+        paused = paused_at_start;
+        spdlog::error("core: {} records not recorded: {}", recs.size(), ReadOnlyError().message());
+        for (auto& e : effects) {
+          if (e.done) (*e.done)(ReadOnlyError());
+        }
+        for (auto& [done, ans] : dup_answers) done(std::move(ans));
+        return hrc::Status::Ok();
+      }
       if (!first.ok()) return first.status();
       Publish(store->last_seq());
     }
     for (auto& e : effects) Release(e);
-    for (auto& [done, ans] : dup_answers) {
-      rpc::ControlReply r;
-      r.seq = ans["seq"].get<uint64_t>();
-      r.outcome = ans["outcome"] == "accepted" ? rpc::ControlReply::Outcome::kAccepted
-                                               : rpc::ControlReply::Outcome::kIgnored;
-      r.reason = ans["reason"].get<std::string>();
-      done(r);
-    }
+    for (auto& [done, ans] : dup_answers) done(std::move(ans));
     MaybeSnapshot(false);
     return hrc::Status::Ok();
   }
@@ -459,16 +701,55 @@ class Core::Impl {
     run = rs.run;
     run_start_seq = *next_seq;
     counters.clear();  // each run numbers its inputs from 0 (a restart resumes from the log)
+    run_vtime = rs.vtime;
+    run_model_hash = rs.model_hash;
+    last_input_seq = *next_seq;
+    last_vtime = rs.vtime;
+    world_events.clear();
+    requests_by_id.clear();
     recs->emplace_back(rt::kRunStart, Encode(ToJson(rs)));
     state = model::InitialState(*model);
     StepRecord s = Fold(*model, &state, StartInput(*next_seq, rs.vtime), &scratch);
+    TrackStep(s.body);
     recs->emplace_back(rt::kStep, Encode(ToJson(s)));
     *next_seq += 2;
     effects->push_back(EffectsOf(s));
     return hrc::Status::Ok();
   }
 
+  // The checkpoint (docs/events.md, "Checkpoint"): everything Open learns from the log
+  // up to `seq` besides the model state, which is the snapshot of the same seq. Requests no
+  // longer pending are dropped first, here and in memory alike, so that a resumed core
+  // holds what an uninterrupted one would.
+  json CheckpointJson(uint64_t seq) {
+    std::map<std::string, json> live;
+    for (const auto& p : state.pending) {
+      auto q = requests_by_id.find(model::ToString(p.id));
+      if (q != requests_by_id.end()) live.insert(*q);
+    }
+    requests_by_id.swap(live);
+    json d = json::array();
+    for (const auto& [s, rid] : dedup_order) {
+      const DedupEntry& e = dedup.at(rid);
+      d.push_back(json::array({rid, e.seq, e.accepted, e.reason, e.type, e.name, e.fingerprint}));
+    }
+    return {{"version", 1},
+            {"seq", seq},
+            {"run", run},
+            {"run_start_seq", run_start_seq},
+            {"run_model_hash", run_model_hash},
+            {"run_vtime", run_vtime},
+            {"last_input_seq", last_input_seq},
+            {"last_vtime", last_vtime},
+            {"counters", counters},
+            {"paused", paused.load()},
+            {"dedup", d},
+            {"world_events", world_events},
+            {"requests", requests_by_id}};
+  }
+
   void MaybeSnapshot(bool force) {
+    if (store->health().state != store::HealthState::kOk) return;  // state may be ahead
     bool due = force ||
                (cfg.snapshot_every_events > 0 && since_snapshot >= cfg.snapshot_every_events) ||
                (cfg.snapshot_every_seconds > 0 &&
@@ -484,6 +765,15 @@ class Core::Impl {
     snap.bytes = model::EncodeState(*model, state);
     hrc::Status st = store->WriteSnapshot(snap);
     if (!st.ok()) spdlog::warn("core: snapshot at seq {} failed: {}", snap.seq, st.ToString());
+    if (st.ok() && snap.seq == store->last_seq()) {
+      store::Snapshot cp;
+      cp.key = CheckpointKey();
+      cp.seq = snap.seq;
+      cp.state_hash = snap.state_hash;
+      cp.bytes = Encode(CheckpointJson(snap.seq));
+      st = store->WriteSnapshot(cp);
+      if (!st.ok()) spdlog::warn("core: checkpoint at seq {} failed: {}", cp.seq, st.ToString());
+    }
     since_snapshot = 0;
     last_snapshot = Clock::now();
   }
@@ -509,6 +799,14 @@ class Core::Impl {
     for (const auto& tm : state.timers) {
       if (!t || tm.fire_at_vtime_ns < *t) t = tm.fire_at_vtime_ns;
     }
+    // Every pending request's deadline is a timer too: the model keeps it in the pending
+    // entry (not in state.timers) and folds a timer_fired for the request id at or after it
+    // as the request's timeout (docs/events.md, timer_fired). Without these, a request that
+    // was never answered kept the cell idle for ever, and one answered late — a world's
+    // motion.grasp at 355 s for a 339.5 s deadline — was taken as ok (issue 9, defect 12).
+    for (const auto& p : state.pending) {
+      if (!t || p.deadline_vtime_ns < *t) t = p.deadline_vtime_ns;
+    }
     if (!t) return false;
     int64_t target = std::max(*t, self->now_.load());
     if (cfg.realtime) {
@@ -520,15 +818,19 @@ class Core::Impl {
     }
     self->now_.store(target);
     idle_told = false;
+    auto fire = [&](model::RequestId id) {
+      Item it;
+      it.input.type = rt::kTimerFired;
+      it.input.source = "core";
+      it.input.vtime = target;
+      it.input.request = {id.seq, id.index};
+      Enqueue(std::move(it), true);
+    };
     for (const auto& tm : state.timers) {
-      if (tm.fire_at_vtime_ns <= target) {
-        Item it;
-        it.input.type = rt::kTimerFired;
-        it.input.source = "core";
-        it.input.vtime = target;
-        it.input.request = {tm.id.seq, tm.id.index};
-        Enqueue(std::move(it), true);
-      }
+      if (tm.fire_at_vtime_ns <= target) fire(tm.id);
+    }
+    for (const auto& p : state.pending) {
+      if (p.deadline_vtime_ns <= target) fire(p.id);
     }
     if (!world.empty()) (void)host->Advance(world, target);
     return true;
@@ -559,6 +861,33 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
   I.model_hash = model::SourceHash(*I.model);
   I.state = model::InitialState(*I.model);
 
+  // Everything that can refuse the start is checked before the store creates anything on
+  // disk (a refused start leaves no data dir behind): the model (above), the plugins — each
+  // file, descriptor, ABI and route, without creating an instance — the world plugin and
+  // the socket path.
+  const host::HostOptions ho = HostOptionsOf(config);
+  HRC_RETURN_IF_ERROR(ValidatePlugins(config).status());
+  if (options.serve) {
+    const std::filesystem::path sp(config.socket_path);
+    std::error_code ec;
+    if (config.socket_path.size() >= sizeof(sockaddr_un{}.sun_path)) {
+      return InvalidArgument("socket.path " + config.socket_path + " is " +
+                             std::to_string(config.socket_path.size()) +
+                             " bytes; a Unix socket path must be under " +
+                             std::to_string(sizeof(sockaddr_un{}.sun_path)) +
+                             " bytes. Choose a shorter path");
+    }
+    // The default socket lives in the data dir, which the store creates.
+    const bool in_data_dir = std::filesystem::absolute(sp.parent_path(), ec).lexically_normal() ==
+                             std::filesystem::absolute(config.data_dir, ec).lexically_normal();
+    if (sp.has_parent_path() && !in_data_dir &&
+        !std::filesystem::is_directory(sp.parent_path(), ec)) {
+      return InvalidArgument("socket.path " + config.socket_path + ": the directory " +
+                             sp.parent_path().string() +
+                             " does not exist; create it or choose another path");
+    }
+  }
+
   store::Options so;
   so.dir = config.data_dir;
   so.durability = config.durability == Durability::kAlways  ? store::Durability::kAlways
@@ -572,14 +901,64 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
   std::unique_ptr<Core> core(new Core(std::move(impl)));
   Impl& C = *core->impl_;
 
-  // Scan the log: the last run start, dedup table, this run's world events.
-  std::optional<RunStart> last_rs;
-  uint64_t last_input_seq = 0;
-  int64_t last_vtime = 0;
+  // The newest checkpoint (docs/events.md, "Checkpoint"): what the scan below learnt
+  // from the log up to its seq, so that only the records after it are read.
+  C.world = config.cell.world_plugin;
+  std::optional<json> cp;
   {
-    auto rd = C.store->ReadFrom(1);
+    auto c = C.store->LatestSnapshot(CheckpointKey());
+    if (c.ok() && c->has_value()) {
+      json j = json::parse((*c)->bytes, nullptr, false);
+      if (j.is_object() && j.value("version", 0) == 1 &&
+          j.value("seq", uint64_t{0}) == (*c)->seq) {
+        cp = std::move(j);
+      } else {
+        spdlog::warn("core: the checkpoint at seq {} does not decode; reading the whole log",
+                     (*c)->seq);
+      }
+    }
+  }
+
+  // Scan the log (after the checkpoint): the last run start and the dedup table, O(1) per
+  // record (a step record is decoded only when its input carried a request_id).
+  std::optional<RunStart> last_rs;
+  uint64_t scan_from = 1;
+  if (cp) {
+    try {
+      const json& j = *cp;
+      for (const auto& e : j.at("dedup")) {
+        C.Remember(e.at(0).get<std::string>(),
+                   {e.at(1).get<uint64_t>(), e.at(2).get<bool>(), e.at(3).get<std::string>(),
+                    e.at(4).get<uint16_t>(), e.at(5).get<std::string>(),
+                    e.at(6).get<std::string>()});
+      }
+      if (j.at("run").get<uint64_t>() > 0) {
+        RunStart rs;
+        rs.run = j.at("run").get<uint64_t>();
+        rs.model_hash = j.at("run_model_hash").get<std::string>();
+        rs.vtime = j.at("run_vtime").get<int64_t>();
+        last_rs = rs;
+        C.run_start_seq = j.at("run_start_seq").get<uint64_t>();
+      }
+      C.last_input_seq = j.at("last_input_seq").get<uint64_t>();
+      C.last_vtime = j.at("last_vtime").get<int64_t>();
+      scan_from = j.at("seq").get<uint64_t>() + 1;
+    } catch (const json::exception& ex) {
+      spdlog::warn("core: the checkpoint does not decode ({}); reading the whole log", ex.what());
+      C.dedup.clear();
+      C.dedup_order.clear();
+      last_rs.reset();
+      C.run_start_seq = C.last_input_seq = 0;
+      C.last_vtime = 0;
+      cp.reset();
+    }
+  }
+  {
+    auto rd = C.store->ReadFrom(scan_from);
     if (!rd.ok()) return rd.status();
     store::Record r;
+    // The request_id of input last_input_seq when its outcome is its step record's.
+    std::string outcome_of;
     while (true) {
       auto more = (*rd)->Next(&r);
       if (!more.ok()) return more.status();
@@ -591,38 +970,40 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         if (!rs.ok()) return rs.status();
         last_rs = *rs;
         C.run_start_seq = r.seq;
-        last_input_seq = r.seq;
-        last_vtime = rs->vtime;
+        C.last_input_seq = r.seq;
+        C.last_vtime = rs->vtime;
+        outcome_of.clear();
       } else if (ClassOf(r.type) == RecordClass::kInput) {
         auto p = Decode(r.payload, r.type, r.seq);
         if (!p.ok()) return p.status();
         auto e = InputFromJson(r.type, *p, r.seq);
         if (!e.ok()) return e.status();
-        last_input_seq = r.seq;
-        last_vtime = e->vtime;
+        C.last_input_seq = r.seq;
+        C.last_vtime = e->vtime;
+        outcome_of.clear();
         if (!e->client_request_id.empty()) {
           // Controls carry their own outcome (args.ignored); other inputs take the
-          // model's, from the step record below.
+          // model's, from the step record that follows.
           const bool ctl = r.type == rt::kOperatorCommand;
           const bool ign = ctl && e->args.contains("ignored") && e->args["ignored"].is_string();
-          C.dedup[e->client_request_id] = {
-              {"seq", r.seq}, {"outcome", ign ? "ignored" : "accepted"},
-              {"reason", ign ? e->args["ignored"].get<std::string>() : ""}, {"control", ctl}};
+          C.Remember(e->client_request_id,
+                     {r.seq, !ign, ign ? e->args["ignored"].get<std::string>() : "", r.type,
+                      e->name, e->request_fingerprint});
+          if (!ctl) outcome_of = e->client_request_id;
         }
-      } else if (r.type == rt::kStep && r.seq == last_input_seq + 1 && last_input_seq > 0) {
-        // the outcome of the dedup entry, if the input had a client id
+      } else if (r.type == rt::kStep && r.seq == C.last_input_seq + 1 && !outcome_of.empty()) {
         auto p = Decode(r.payload, r.type, r.seq);
-        if (p.ok() && p->value("ignored", false)) {
-          for (auto& [k, v] : C.dedup) {
-            if (v["seq"] == last_input_seq && !v.value("control", false)) {
-              v["outcome"] = "ignored";
-              v["reason"] = p->value("reason", "");
-            }
-          }
+        auto d = C.dedup.find(outcome_of);
+        if (p.ok() && p->value("ignored", false) && d != C.dedup.end() &&
+            d->second.seq == C.last_input_seq) {
+          d->second.accepted = false;
+          d->second.reason = p->value("reason", "");
         }
+        outcome_of.clear();
       }
     }
   }
+  const int64_t last_vtime = C.last_vtime;
   core->now_.store(last_vtime);
   C.vtime_start = last_vtime;
 
@@ -635,15 +1016,42 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         "; to begin a new run with the configured model start `hrcd --new-run` (or "
         "call run.new / `hrcctl run new` on a daemon running the recorded model)");
   }
-  if (last_rs) C.run = last_rs->run;
+  if (last_rs) {
+    C.run = last_rs->run;
+    C.run_model_hash = last_rs->model_hash;
+    C.run_vtime = last_rs->vtime;
+  }
 
-  // Fold the current run: from the newest valid snapshot, else its start.
-  std::vector<json> world_events;
-  std::map<std::string, json> requests_by_id;  // "seq.index" -> request json (this run)
+  // Fold the current run: from the checkpoint when it is in this run (with the snapshot of
+  // its seq), else from the newest valid snapshot, else from its start.
   if (last_rs && !options.new_run) {
-    uint64_t from = C.run_start_seq;
+    uint64_t from = C.run_start_seq;       // the first record folded
+    uint64_t read_from = C.run_start_seq;  // the first record read
     auto snap = C.store->LatestSnapshot(SnapshotKey(C.model_hash));
-    if (snap.ok() && snap->has_value() && (*snap)->seq >= C.run_start_seq) {
+    const bool have_snap = snap.ok() && snap->has_value();
+    if (cp && have_snap && (*snap)->seq + 1 == scan_from &&
+        cp->value("run_start_seq", uint64_t{0}) == C.run_start_seq) {
+      auto s = model::DecodeState(*C.model, (*snap)->bytes);
+      if (s.ok()) {
+        try {
+          C.counters = (*cp).at("counters").get<std::map<std::string, uint64_t>>();
+          C.paused = (*cp).at("paused").get<bool>();
+          C.world_events = (*cp).at("world_events").get<std::vector<json>>();
+          C.requests_by_id = (*cp).at("requests").get<std::map<std::string, json>>();
+          C.state = *s;
+          from = read_from = scan_from;
+          spdlog::info("core: resuming from the checkpoint and snapshot at seq {}",
+                       (*snap)->seq);
+        } catch (const json::exception& ex) {
+          spdlog::warn("core: the checkpoint's run state does not decode ({})", ex.what());
+          C.counters.clear();
+          C.paused = false;
+          C.world_events.clear();
+          C.requests_by_id.clear();
+        }
+      }
+    }
+    if (read_from == C.run_start_seq && have_snap && (*snap)->seq >= C.run_start_seq) {
       auto s = model::DecodeState(*C.model, (*snap)->bytes);
       if (s.ok()) {
         C.state = *s;
@@ -651,7 +1059,7 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         spdlog::info("core: resuming from snapshot at seq {}", (*snap)->seq);
       }
     }
-    auto rd = C.store->ReadFrom(C.run_start_seq);
+    auto rd = C.store->ReadFrom(read_from);
     if (!rd.ok()) return rd.status();
     store::Record r;
     std::optional<uint64_t> unstepped;  // an input whose step record was lost
@@ -664,9 +1072,7 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
       if (!p.ok()) return p.status();
       if (r.type == rt::kStep) {
         unstepped.reset();
-        if (p->contains("requests")) {
-          for (const auto& q : (*p)["requests"]) requests_by_id[q.value("id", "")] = q;
-        }
+        C.TrackStep(*p);
         continue;
       }
       const bool folds = r.type == rt::kRunStart || ClassOf(r.type) == RecordClass::kInput;
@@ -685,21 +1091,7 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         if (r.type == rt::kOperatorCommand && (e->name == "pause" || e->name == "resume")) {
           C.paused = e->name == "pause";
         }
-        if (e->source == C.cfg.cell.world_plugin && !C.cfg.cell.world_plugin.empty()) {
-          json w = {{"type", std::string(TypeName(r.type))}, {"vtime", e->vtime},
-                    {"name", e->name}, {"args", e->args}};
-          if (r.type == rt::kActionResult) {
-            std::string id = e->request.ToString();
-            w["request"] = id;
-            w["outcome"] = e->outcome;
-            auto q = requests_by_id.find(id);
-            if (q != requests_by_id.end()) {
-              w["action"] = q->second.value("action", "");
-              w["args"] = q->second.contains("args") ? q->second["args"] : json::object();
-            }
-          }
-          world_events.push_back(w);
-        }
+        C.TrackInput(*e, r.seq);
       }
       if (r.seq >= from) {
         last_step = Fold(*C.model, &C.state, in, &C.scratch);
@@ -711,25 +1103,13 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
       // tail): nothing of it was released, so write the step now and release
       // its effects below like any other.
       spdlog::warn("core: input {} has no step record (torn tail); writing it", *unstepped);
-      if (last_step.body.contains("requests")) {
-        for (const auto& q : last_step.body["requests"]) requests_by_id[q.value("id", "")] = q;
-      }
+      C.TrackStep(last_step.body);
       auto first = C.AppendDurable({{rt::kStep, Encode(ToJson(last_step))}});
       if (!first.ok()) return first.status();
     }
   }
 
-  // Plugins.
-  host::HostOptions ho;
-  for (const auto& d : config.plugin_dirs) ho.plugin_dirs.emplace_back(d);
-  ho.plugin_config = config.cell.plugin_config;
-  for (const auto& r : config.cell.routes) {
-    std::string m2 = r.match;
-    if (!m2.empty() && m2.back() == '*') m2.pop_back();
-    ho.routes[m2] = r.plugin;
-  }
-  ho.hang_timeout = std::chrono::milliseconds(config.watchdog_hang_ms);
-  ho.max_hangs = static_cast<int>(config.watchdog_max_hangs);
+  // Plugins (checked above, before the store was opened).
   auto h = host::PluginHost::Create(ho, core.get());
   if (!h.ok()) return h.status().Prefixed("loading plugins");
   C.host = std::move(*h);
@@ -742,6 +1122,12 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
     }
   }
 
+  {
+    // No subscriber exists before the server starts (below): the first Publish need not
+    // read the log to notify anyone (it read every record from seq 1 — the whole log again).
+    std::lock_guard<std::mutex> lock(C.pmu);
+    C.published_seq = C.store->last_seq();
+  }
   if (!last_rs || options.new_run) {
     std::vector<std::pair<uint16_t, std::string>> recs;
     std::vector<Impl::Effects> effects;
@@ -753,12 +1139,12 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
     for (auto& e : effects) C.Release(e);
   } else {
     C.Publish(C.store->last_seq());
-    if (!C.world.empty()) (void)C.host->Resume(C.world, last_vtime, json(world_events));
+    if (!C.world.empty()) (void)C.host->Resume(C.world, last_vtime, json(C.world_events));
     // Re-issue what was in flight; the model's deadlines still hold.
     for (const auto& p : C.state.pending) {
       std::string id = model::ToString(p.id);
-      auto q = requests_by_id.find(id);
-      if (q == requests_by_id.end()) continue;
+      auto q = C.requests_by_id.find(id);
+      if (q == C.requests_by_id.end()) continue;
       StepRecord s;
       s.input_seq = p.id.seq;
       s.vtime = last_vtime;
@@ -781,7 +1167,7 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
   }
 
   if (options.serve) {
-    rpc::ServerOptions so2;
+    rpc::ServerOptions so2 = config.socket_options;  // every `socket:` limit and timeout
     so2.path = config.socket_path;
     so2.mode = config.socket_mode;
     for (auto u : config.control_uids) so2.allowed_uids.push_back(u);
@@ -804,9 +1190,36 @@ hrc::Status Core::Run() {
       if (C.stopping && C.queue.empty()) break;
     }
     C.Drain();
+    if (C.ReadOnly()) {
+      // Disk full: refuse what comes (settled or not: nothing is folded any more) and keep
+      // serving reads until stopped.
+      C.RefuseReadOnly();
+      std::unique_lock<std::mutex> lock(C.qmu);
+      C.qcv.wait_for(lock, std::chrono::milliseconds(200),
+                     [&] { return !C.queue.empty() || C.stopping; });
+      continue;
+    }
     if (!C.ready.empty() && (C.world.empty() || C.Settled())) {
       HRC_RETURN_IF_ERROR(C.FoldReady());
       continue;
+    }
+    if (!C.ready.empty()) {
+      // Not settled. Operator controls from the socket (pause, resume, abort, run.new) are
+      // folded at once all the same: they come from outside the simulation, so their place
+      // in the log is arbitrary anyway (replay folds the log as recorded), and an abort
+      // must take effect while a plugin keeps a request unanswered (issue 9, defect 12).
+      std::vector<Item> controls, rest;
+      for (auto& it : C.ready) {
+        (it.done && !it.control.empty() ? controls : rest).push_back(std::move(it));
+      }
+      if (!controls.empty()) {
+        C.ready = std::move(controls);
+        hrc::Status st = C.FoldReady();
+        C.ready = std::move(rest);
+        HRC_RETURN_IF_ERROR(st);
+        continue;
+      }
+      C.ready = std::move(rest);
     }
     if (!C.ready.empty() || !C.Settled()) {
       std::unique_lock<std::mutex> lock(C.qmu);
@@ -837,6 +1250,11 @@ hrc::Status Core::Run() {
   json sd = {{"reason", "signal"}, {"last_seq", C.store->last_seq()}, {"vtime", now_.load()},
              {"wall_ns", WallNs()}};
   auto first = C.AppendDurable({{rt::kShutdown, Encode(sd)}});
+  if (!first.ok() && C.ReadOnly()) {
+    spdlog::error("core: stopped read-only at seq {} without a shutdown record: {}",
+                  C.store->durable_seq(), C.store->health().status.message());
+    return hrc::Status::Ok();
+  }
   if (!first.ok()) return first.status();
   C.Publish(C.store->last_seq());
   C.MaybeSnapshot(true);
@@ -882,21 +1300,78 @@ void Core::OnProposal(host::Proposal p) {
     OnHostNotice(std::move(n));
     return;
   }
+  if (const size_t bytes = InputBytes(it.input); bytes > kMaxPayload) {
+    // Too big for the log once encoded: recorded as a discard record (the sizes and the
+    // start of the payload), never appended (docs/events.md, "Limits").
+    host::Notice n;
+    n.kind = host::NoticeKind::kRefused;
+    n.plugin_id = p.source;
+    n.message = "proposed a " + p.event_type + " '" + it.input.name.substr(0, 256) +
+                "' that encodes to " + std::to_string(bytes) + " bytes, above the log's " +
+                std::to_string(kMaxPayload) + "-byte payload limit; it was not recorded";
+    n.detail = {{"event_type", p.event_type},
+                {"bytes", bytes},
+                {"limit", kMaxPayload},
+                {"payload", CutDetail(p.payload)}};
+    OnHostNotice(std::move(n));
+    return;
+  }
   impl_->Enqueue(std::move(it), false);
 }
 
 void Core::OnCompletion(host::Completion c) {
   RequestId id{c.request.seq, c.request.index};
+  const std::string error =
+      c.result.is_object() && c.result.contains("error") && c.result["error"].is_string()
+          ? c.result["error"].get<std::string>()
+          : c.result.dump();
+  bool message = false;
   {
     std::lock_guard<std::mutex> lock(impl_->qmu);
     impl_->nonworld_in_flight.erase(id);
-    if (impl_->messages_in_flight.erase(id) > 0) {
+    impl_->released_nonworld.erase(id);
+    message = impl_->messages_in_flight.erase(id) + impl_->released_messages.erase(id) > 0;
+    if (!message && impl_->expired.count(id) && c.by_host) {
+      impl_->qcv.notify_all();
+      return;  // our own cancellation coming back
+    }
+    if (message && c.outcome == host::Outcome::kOk) {
       impl_->qcv.notify_all();
       return;  // a verbal message was said; the step record already has it
     }
-    if (impl_->expired.count(id) && c.by_host) {
-      impl_->qcv.notify_all();
-      return;  // our own cancellation coming back
+  }
+  if (message) {
+    // A message that was not said: its result is not logged as an action_result (the model
+    // ignores results for message ids), so the failure is a discard record of kind
+    // "failed", and an error line (issue 9, defect 11).
+    spdlog::error("plugin {}: {} for message {} failed: {}", c.source, c.action, id.ToString(),
+                  error);
+    Item it;
+    it.kind = Item::kNotice;
+    it.input.source = c.source;
+    it.input.vtime = now_.load();
+    it.notice = {{"kind", host::NoticeKindName(host::NoticeKind::kFailed)},
+                 {"plugin", c.source},
+                 {"request", id.ToString()},
+                 {"message", "plugin '" + c.source + "' failed to say message " + id.ToString() +
+                                 " (" + c.action + "): " + error},
+                 {"detail", {{"action", c.action},
+                             {"outcome", host::OutcomeName(c.outcome)},
+                             {"result", c.result}}},
+                 {"vtime", now_.load()}};
+    impl_->Enqueue(std::move(it), false);
+    std::lock_guard<std::mutex> lock(impl_->qmu);
+    impl_->qcv.notify_all();
+    return;
+  }
+  if (c.outcome != host::Outcome::kOk) {
+    // A world's failures are simulated answers (its script says so); any other is news.
+    if (c.source == impl_->world && !c.by_host) {
+      spdlog::info("world {}: request {} {} answered {}: {}", c.source, id.ToString(), c.action,
+                   host::OutcomeName(c.outcome), error);
+    } else {
+      spdlog::error("plugin {}: request {} {} {}: {}", c.source, id.ToString(), c.action,
+                    c.outcome == host::Outcome::kTimeout ? "timed out" : "failed", error);
     }
   }
   Item it;
@@ -906,6 +1381,27 @@ void Core::OnCompletion(host::Completion c) {
   it.input.request = id;
   it.input.outcome = host::OutcomeName(c.outcome);
   it.input.result = c.result.is_object() ? c.result : json::object();
+  if (const size_t bytes = InputBytes(it.input); bytes > kMaxPayload) {
+    // Too big for the log once encoded: the request still ends, as a failure, and a discard
+    // record keeps the sizes and the start of the result (docs/events.md, "Limits").
+    const std::string why = "the result encodes to " + std::to_string(bytes) +
+                            " bytes, above the log's " + std::to_string(kMaxPayload) +
+                            "-byte payload limit";
+    host::Notice n;
+    n.kind = host::NoticeKind::kRefused;
+    n.plugin_id = c.source;
+    n.request = c.request;
+    n.message = "plugin '" + c.source + "': request " + id.ToString() + " (" + c.action +
+                "): " + why + "; recorded as a failure";
+    n.detail = {{"action", c.action},
+                {"outcome", host::OutcomeName(c.outcome)},
+                {"bytes", bytes},
+                {"limit", kMaxPayload},
+                {"result", CutDetail(c.result)}};
+    OnHostNotice(std::move(n));
+    it.input.outcome = "failure";
+    it.input.result = {{"error", why}, {"bytes", bytes}, {"limit", kMaxPayload}};
+  }
   impl_->Enqueue(std::move(it), false);
 }
 
@@ -924,6 +1420,15 @@ void Core::OnHostNotice(host::Notice n) {
     return;
   }
   if (n.kind == host::NoticeKind::kLoaded) return;  // in the run start
+  if (n.kind == host::NoticeKind::kHang && n.request) {
+    // The watchdog gave up on an accepted request: stop waiting for it when settling, so
+    // virtual time moves and the model's deadline for it fires (issue 9, defect 12).
+    RequestId id{n.request->seq, n.request->index};
+    std::lock_guard<std::mutex> lock(impl_->qmu);
+    if (impl_->nonworld_in_flight.erase(id)) impl_->released_nonworld.insert(id);
+    if (impl_->messages_in_flight.erase(id)) impl_->released_messages.insert(id);
+    impl_->qcv.notify_all();
+  }
   spdlog::warn("host: {} {}", host::NoticeKindName(n.kind), n.message);
   Item it;
   it.kind = Item::kNotice;
@@ -950,6 +1455,12 @@ Result<json> Core::Status() {
   {
     std::lock_guard<std::mutex> lock(C.qmu);
     j["queue_depth"] = C.queue.size();
+    // What the core waits for before it folds (a world cell), and what the watchdog let go
+    // of (hangs: still unanswered, no longer waited for). Per plugin: plugins[].in_flight.
+    j["in_flight"] = {{"requests", C.nonworld_in_flight.size()},
+                      {"messages", C.messages_in_flight.size()},
+                      {"released", C.released_nonworld.size() + C.released_messages.size()},
+                      {"starts", C.host ? C.host->starts_in_flight() : 0}};
   }
   std::vector<double> v;
   {
@@ -988,10 +1499,38 @@ Result<rpc::JsonText> Core::StateAt(uint64_t seq) {
   auto rd = impl_->store->ReadFrom(1);
   if (!rd.ok()) return rd.status();
   store::Reader* r = rd->get();
+  if (seq == 0) {
+    // Before any record: the initial state of the model the log's first run recorded
+    // (docs/protocol.md, "state.at").
+    store::Record first;
+    auto more = r->Next(&first);
+    if (!more.ok()) return more.status();
+    if (!*more || first.type != rt::kRunStart) {
+      return NotFound("state.at seq 0: the log does not begin with a run_start record, so it "
+                      "names no model to take the initial state of");
+    }
+    auto p = Decode(first.payload, first.type, first.seq);
+    if (!p.ok()) return p.status();
+    auto rs = RunStartFromJson(*p, first.seq);
+    if (!rs.ok()) return rs.status();
+    std::shared_ptr<const model::Model> m = impl_->model;
+    if (rs->model_hash != impl_->model_hash) {
+      auto lm = model::LoadModelText(
+          rs->model_text, "run_start@1", "",
+          rs->tasks_text.empty() ? std::nullopt : std::optional<std::string>(rs->tasks_text));
+      if (!lm.ok()) return lm.status().Prefixed("seq 1: the recorded model does not load");
+      m = *lm;
+    }
+    return rpc::MakeJsonText(StateJson(*m, model::InitialState(*m), 0));
+  }
   ReplayOptions o;
   o.until = seq;
   auto rep = Replay([r](store::Record* rec) { return r->Next(rec); }, o);
   if (!rep.ok()) return rep.status();
+  if (rep->state.is_null()) {
+    return NotFound("state.at seq " + std::to_string(seq) +
+                    ": no run_start at or before it, so no model to fold with");
+  }
   return rpc::MakeJsonText(rep->state);
 }
 
@@ -1050,6 +1589,14 @@ void Core::Control(rpc::ControlRequest req, rpc::ControlDone done) {
   it.input.source = "socket";
   it.input.vtime = now_.load();
   it.input.client_request_id = req.request_id.value_or("");
+  if (!it.input.client_request_id.empty()) {
+    // What the request_id is for, in the log itself (docs/events.md "request_fingerprint").
+    json params = req.params.is_object() ? req.params : json::object();
+    if (req.method == rpc::Method::kHumanSignal && !params.contains("args")) {
+      params["args"] = json::object();
+    }
+    it.input.request_fingerprint = Fingerprint(std::string(rpc::MethodName(req.method)), params);
+  }
   it.done = std::move(done);
   switch (req.method) {
     case rpc::Method::kHumanSignal:
@@ -1081,6 +1628,16 @@ void Core::Control(rpc::ControlRequest req, rpc::ControlDone done) {
     it.input.name = it.control;
     it.input.args = req.params.is_object() ? req.params : json::object();
     it.input.args["uid"] = static_cast<int64_t>(req.peer.uid);
+  }
+  if (const size_t bytes = InputBytes(it.input); bytes > kMaxPayload) {
+    // Measured after canonical encoding: a line under the socket's limit can grow (1e15
+    // is written 1000000000000000.0). Refused here, nothing appended (docs/protocol.md).
+    (*it.done)(InvalidArgument(MethodOf(it.input.type, it.input.name) +
+                               ": the input encodes to " + std::to_string(bytes) +
+                               " bytes, above the log's " + std::to_string(kMaxPayload) +
+                               "-byte payload limit (max_payload_bytes); nothing was appended. "
+                               "Send smaller args"));
+    return;
   }
   impl_->Enqueue(std::move(it), false);
 }

@@ -99,5 +99,15 @@ nlohmann::json EventJson(const store::Record& r);
 
 // Snapshot key: model hash, state schema and daemon version.
 std::string SnapshotKey(const std::string& model_hash);
+// Key of the core's checkpoint written beside each snapshot (docs/events.md, "Checkpoint").
+std::string CheckpointKey();
+
+// The plugin host's options for `config`: plugin dirs, config sections, routes, watchdog.
+host::HostOptions HostOptionsOf(const DaemonConfig& config);
+// Loads and checks every plugin as a start would (file, descriptor, ABI major, kind, config
+// section, routes) and that the cell's world is a loaded hrc.world/1 plugin, without
+// creating an instance or anything on disk. Used by Core::Open before the store opens, and
+// by `hrcd --check-config`.
+Result<std::vector<host::PluginInfo>> ValidatePlugins(const DaemonConfig& config);
 
 }  // namespace hrc::core

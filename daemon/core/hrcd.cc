@@ -3,17 +3,16 @@
 // core loop on the main thread until SIGTERM/SIGINT, then shuts down gracefully.
 // sd_notify READY=1 / STOPPING=1 are sent when NOTIFY_SOCKET is set.
 #include <signal.h>
+#include <spdlog/spdlog.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
 #include <thread>
-
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 
 #include "daemon/core/config.h"
 #include "daemon/core/core.h"
@@ -58,8 +57,9 @@ int main(int argc, char** argv) {
   hrc::core::Overrides o;
   std::string config, data_dir, socket_path, cell, log_level;
   bool check = false, new_run = false, realtime = false;
-  app.add_option("--config", config, "hrcd.yaml (else $HRCD_CONFIG, /etc/hrcd/hrcd.yaml, "
-                                     "./config/hrcd.yaml)");
+  app.add_option("--config", config,
+                 "hrcd.yaml (else $HRCD_CONFIG, /etc/hrcd/hrcd.yaml, "
+                 "./config/hrcd.yaml)");
   app.add_option("--data-dir", data_dir, "override data_dir");
   app.add_option("--socket", socket_path, "override socket.path");
   app.add_option("--cell", cell, "override cell");
@@ -101,14 +101,23 @@ int main(int argc, char** argv) {
     for (const auto& d : cfg->plugin_dirs) {
       std::error_code ec;
       if (!std::filesystem::is_directory(d, ec)) {
-        std::fprintf(stderr, "hrcd: %s: plugin_dirs: %s is not a directory\n",
-                     cfg->file.c_str(), d.c_str());
+        std::fprintf(stderr, "hrcd: %s: plugin_dirs: %s is not a directory\n", cfg->file.c_str(),
+                     d.c_str());
         return 2;
       }
     }
+    // The plugins, as a start loads them (every file, descriptor, ABI major, kind, config
+    // section and route; the world), but without creating an instance or anything on disk:
+    // a route naming a plugin no plugin directory holds is refused here too (issue 9, 14).
+    auto infos = hrc::core::ValidatePlugins(*cfg);
+    if (!infos.ok()) {
+      std::fprintf(stderr, "hrcd: %s: %s\n", cfg->file.c_str(), infos.status().ToString().c_str());
+      return 2;
+    }
     auto s = hrc::model::Summarize(**m);
-    std::printf("config ok: %s, cell %s, model %s (%d states, %d edges)\n", cfg->file.c_str(),
-                cfg->cell.name.c_str(), s.name.c_str(), s.control_states, s.edges);
+    std::printf("config ok: %s, cell %s, model %s (%d states, %d edges), %zu plugins\n",
+                cfg->file.c_str(), cfg->cell.name.c_str(), s.name.c_str(), s.control_states,
+                s.edges, infos->size());
     return 0;
   }
 

@@ -14,6 +14,7 @@
 // from the config file's directory; else /var/lib/hrcd/hrcd.sock.
 #include <yaml-cpp/yaml.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -70,13 +71,24 @@ std::string DefaultSocket() {
 struct Common {
   std::string socket;
   bool json = false;
+  // --timeout: how long any one request may wait for hrcd (docs/protocol.md "hrcctl").
+  double timeout_s = 30;
 };
+
+std::chrono::milliseconds TimeoutOf(const Common& c) {
+  return std::chrono::milliseconds(static_cast<int64_t>(c.timeout_s * 1000));
+}
 
 void AddCommon(CLI::App* cmd, Common* c) {
   cmd->add_option("--socket", c->socket,
                   "hrcd's socket (default: $HRCD_SOCKET, else socket.path of hrcd.yaml, else " +
                       std::string(kDefaultSocket) + ")");
   cmd->add_flag("--json", c->json, "print the JSON-RPC result as JSON, for scripts");
+  cmd->add_option("--timeout", c->timeout_s,
+                  "seconds to wait for each answer of hrcd before giving up with exit 3 "
+                  "(events --follow: between events, hrcd is then asked whether it is alive)")
+      ->check(CLI::Range(0.001, 86400.0))
+      ->capture_default_str();
 }
 
 int ExitFor(const Status& s) {
@@ -85,6 +97,10 @@ int ExitFor(const Status& s) {
       return kExitUsage;
     case Code::kUnavailable:
       return kExitUnreachable;
+    case Code::kDeadlineExceeded:
+      // hrcctl's own --timeout (rpc::LineSocket) is "unreachable"; a -32006 answer is not.
+      return s.message().rfind("no answer from hrcd", 0) == 0 ? kExitUnreachable
+                                                               : kExitCheckFailed;
     default:
       return kExitCheckFailed;
   }
@@ -93,7 +109,7 @@ int ExitFor(const Status& s) {
 // Connects, or prints why not (naming the socket and how to start hrcd) and returns null.
 std::unique_ptr<rpc::Client> ConnectOrSay(const Common& c, int* exit_code) {
   std::string path = c.socket.empty() ? DefaultSocket() : c.socket;
-  auto client = rpc::Client::Connect(path);
+  auto client = rpc::Client::Connect(path, TimeoutOf(c));
   if (!client.ok()) {
     std::fprintf(stderr,
                  "hrcctl: hrcd is unreachable at %s (%s).\n"
@@ -149,7 +165,16 @@ void PrintStatus(const json& s) {
             << (s.value("degraded", json()).is_null() ? "no" : Str(s, "degraded")) << "\n";
   if (s.contains("plugins") && s["plugins"].is_array()) {
     for (const json& p : s["plugins"]) {
-      std::cout << "plugin        " << Str(p, "id") << ": " << Str(p, "health") << "\n";
+      std::cout << "plugin        " << Str(p, "id") << ": " << Str(p, "health");
+      for (const char* k : {"hangs", "failures", "errors"}) {
+        if (p.value(k, 0) != 0) std::cout << ", " << p.value(k, 0) << " " << k;
+      }
+      const json in = p.value("in_flight", json::object());
+      if (in.value("count", 0) != 0) {
+        std::cout << ", " << in.value("count", 0) << " in flight (oldest " << Str(in, "oldest")
+                  << ", " << Str(in, "oldest_age_ms") << " ms)";
+      }
+      std::cout << "\n";
     }
   }
   if (s.contains("server")) {
@@ -259,6 +284,13 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
       PrintJson(*r);
     } else {
       PrintStateText(*r, std::cout);
+      // The model's pending requests are above; what plugins hold unanswered (verbal
+      // messages too) comes from plugins.list (docs/plugins.md, "The watchdog").
+      if (!o->at) {
+        if (auto pl = CallOrSay(*client, "plugins.list", json::object(), exit_code)) {
+          PrintInFlightText(pl->value("plugins", json::array()), std::cout);
+        }
+      }
     }
   });
 
@@ -279,7 +311,14 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
       if (o->from) params["from"] = *o->from;
       if (!CallOrSay(*client, "events.subscribe", params, exit_code)) return;
       for (;;) {
-        auto n = client->NextNotification();
+        // Events may be minutes apart: wait without limit, but every --timeout ask hrcd
+        // whether it still answers, so a hung daemon is noticed (exit 3).
+        auto n = client->NextNotification(TimeoutOf(o->common));
+        if (!n.ok() && n.status().code() == Code::kDeadlineExceeded) {
+          auto alive = client->Call("daemon.status");
+          if (alive.ok()) continue;  // quiet, not dead
+          n = alive.status();
+        }
         if (!n.ok()) {
           std::fprintf(stderr, "hrcctl: %s\n", n.status().message().c_str());
           *exit_code = kExitUnreachable;
@@ -314,7 +353,7 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
 
   CLI::App* plugins = app.add_subcommand("plugins",
                                          "loaded plugins: id, version, kind, "
-                                         "health, actions");
+                                         "health, the actions each serves, in flight");
   AddCommon(plugins, &o->common);
   plugins->callback([o, exit_code] {
     auto client = ConnectOrSay(o->common, exit_code);
@@ -322,15 +361,14 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     auto r = CallOrSay(*client, "plugins.list", json::object(), exit_code);
     if (!r) return;
     if (o->common.json) return PrintJson(*r);
-    for (const json& p : r->value("plugins", json::array())) {
-      std::cout << Str(p, "id") << "  " << Str(p, "version") << "  " << Str(p, "kind") << "  "
-                << Str(p, "health") << "  " << Str(p, "actions", "") << "\n";
-    }
+    for (const json& p : r->value("plugins", json::array())) PrintPluginText(p, std::cout);
   });
 
   CLI::App* signal = app.add_subcommand("signal",
-                                        "send a human signal, e.g. `signal done` "
-                                        "or `signal done leg=2`");
+                                        "send a human signal the cell's model declares, "
+                                        "e.g. `signal task_done` (crusher) or `signal done "
+                                        "leg=2` (table); an undeclared name is refused with "
+                                        "the declared ones");
   AddCommon(signal, &o->common);
   signal->add_option("name", o->name, "the signal the task model declares")->required();
   signal->add_option("args", o->args,

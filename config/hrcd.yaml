@@ -29,7 +29,7 @@ snapshot:
 queue:
   bound: 4096                     # Default: 4096
   propose_deadline_ms: 2000       # Default: 2000
-plugin_dirs:                      # Default: [/usr/lib/hrcd/plugins]
+plugin_dirs:                      # Default: [<install prefix>/lib/hrcd/plugins], where plugins install
   - ../build/hrc-plugins          # where in-tree plugins are built (api/CMakeLists.txt)
 watchdog:
   hang_ms: 5000                   # Default: 5000

@@ -1,4 +1,4 @@
-// daemon/core/core.cc — the core loop: see core.h and DESIGN.md "The core loop
+// daemon/core/core.cc — the core loop: see core.h and docs/architecture.md "The core loop
 // and durability", "The world protocol".
 //
 // Determinism: in a world cell every input carries a virtual time; the core

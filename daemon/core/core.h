@@ -1,6 +1,6 @@
 // daemon/core/core.h — the core of hrcd: the one writer.
 //
-// Data flow (DESIGN.md): plugins, the world, timers and socket clients propose
+// Data flow (docs/architecture.md): plugins, the world, timers and socket clients propose
 // inputs into one bounded queue; the core thread assigns seqs and timestamps,
 // appends each input with its derived step record in one group commit, folds
 // the task model at once, and releases effects (dispatches, world deliveries,

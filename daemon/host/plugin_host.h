@@ -2,11 +2,11 @@
 // of hrc/plugin.h, dispatches action requests to them on a worker pool, and hands
 // everything they report to the core through ONE interface, HostSink.
 //
-// Why here: the core thread is the only writer (DESIGN.md, "Data flow"). The host never
-// touches state; it validates what plugins say (declared event types, own request ids,
-// well-formed JSON), stamps the source, turns exceptions, missed deadlines, hangs and
-// malformed results into failure completions, and records what it discards or refuses
-// as notices. The core turns each callback into a queued input.
+// Why here: the core thread is the only writer (docs/architecture.md, "Data flow: the flow
+// of one event"). The host never touches state; it validates what plugins say (declared
+// event types, own request ids, well-formed JSON), stamps the source, turns exceptions,
+// missed deadlines, hangs and malformed results into failure completions, and records
+// what it discards or refuses as notices. The core turns each callback into a queued input.
 //
 // Request lifecycle: Dispatch(id) → pending → exactly one Completion (from the plugin,
 // or a failure made by the host: start error, malformed result, FailRequest, watchdog,

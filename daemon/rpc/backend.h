@@ -8,8 +8,8 @@
 //
 // Threads: every Backend method is called from the server's socket threads, concurrently,
 // and must be thread-safe. None may block on the core loop for long: reads serve the
-// immutable published state (DESIGN.md, "The core loop and durability": reads see only
-// durable data); Control() returns at once and answers through its callback later.
+// immutable published state (docs/architecture.md, "The core loop and durability": reads
+// see only durable data); Control() returns at once and answers through its callback later.
 // Errors: a non-ok Status becomes a JSON-RPC error via ErrorCodeFor() (protocol.h), with the
 // Status message as the error message — so name the seq, field or reason and how to fix it.
 #pragma once

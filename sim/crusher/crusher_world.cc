@@ -5,8 +5,8 @@
 // posture_period) and the operator (start_signal at the run's start).
 // The logic is sim/crusher/crusher.h (pure); this file is the ABI adapter.
 //
-// World protocol (DESIGN.md), as sim/script: Deliver learns each request's issue time and
-// the worker's region from the derived step record the core delivers before it
+// World protocol (docs/architecture.md), as sim/script: Deliver learns each request's issue
+// time and the worker's region from the derived step record the core delivers before it
 // dispatches the step's requests; StartAction schedules; NextTime reports the earliest
 // scheduled time; Advance(t) completes / proposes what is due at t, at t. Resume
 // rebuilds the schedule from this world's own recorded events.

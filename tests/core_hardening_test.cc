@@ -113,12 +113,11 @@ class CoreHardeningTest : public ::testing::Test {
   }
 
   void WriteConfig(const std::string& durability) {
-    std::ofstream(dir_ / "hrcd.yaml") << "data_dir: " << data_.string() << "\n"
-                                      << "socket: {path: " << (dir_ / "s.sock").string() << "}\n"
-                                      << "plugin_dirs: [" << (dir_ / "plugins").string() << "]\n"
-                                      << "durability: " << durability << "\n"
-                                      << "log_level: warn\n"
-                                      << "cell: " << (dir_ / "cell.yaml").string() << "\n";
+    hrc::e2e::WriteHrcdYaml(dir_, {data_,
+                                   {dir_ / "plugins"},
+                                   dir_ / "cell.yaml",
+                                   "warn",
+                                   "durability: " + durability + "\n"});
   }
 
   // Opens the core on data_ and runs its loop on a thread.
@@ -371,9 +370,7 @@ class HrcdHardeningTest : public CoreHardeningTest {
     CoreHardeningTest::TearDown();
   }
   void StartDaemon() {
-    pid_ = hrc::e2e::SpawnLogged(
-        {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config", (dir_ / "hrcd.yaml").string()},
-        dir_ / "hrcd.log");
+    pid_ = hrc::e2e::SpawnHrcd(bin_, dir_);
     ASSERT_GT(pid_, 0);
     for (int i = 0; i < 2000 && !hrc::e2e::Connectable(sock_); ++i) {
       ASSERT_EQ(hrc::e2e::WaitExit(pid_, 10), -1) << Slurp(dir_ / "hrcd.log");
@@ -470,9 +467,7 @@ TEST_F(HrcdHardeningTest, RefusedPluginLeavesNoDataDir) {
   const fs::path abi2 = HRC_TP_ABI2;
   fs::copy_file(abi2, dir_ / "plugins" / abi2.filename());
   ASSERT_FALSE(fs::exists(data_));
-  pid_ = hrc::e2e::SpawnLogged(
-      {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config", (dir_ / "hrcd.yaml").string()},
-      dir_ / "hrcd.log");
+  pid_ = hrc::e2e::SpawnHrcd(bin_, dir_);
   ASSERT_GT(pid_, 0);
   const int rc = hrc::e2e::WaitExit(pid_, 60000);
   pid_ = 0;

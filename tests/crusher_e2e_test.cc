@@ -51,13 +51,6 @@ using e2e::Slurp;
 using nlohmann::json;
 
 // Replaces the one occurrence of `from` in `*s`; false if it is not there.
-bool ReplaceOnce(std::string* s, const std::string& from, const std::string& to) {
-  auto p = s->find(from);
-  if (p == std::string::npos) return false;
-  s->replace(p, from.size(), to);
-  return true;
-}
-
 int Count(const std::string& s, const std::string& what) {
   int n = 0;
   for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
@@ -174,25 +167,9 @@ class CrusherRun {
   ::testing::AssertionResult Configure(const std::string& policy) {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    const fs::path config = fs::path(src_) / "config";
-    std::string cell = Slurp(config / "cells/crusher.yaml");
-    if (!ReplaceOnce(&cell, "model: ../models/", "model: " + (config / "models").string() + "/"))
-      return ::testing::AssertionFailure() << "crusher.yaml: no `model: ../models/`";
-    for (int k = 0; k < 2; ++k) {
-      if (!ReplaceOnce(&cell, "config_dir: ..\n", "config_dir: " + config.string() + "\n") &&
-          !ReplaceOnce(&cell, "config_dir: .. ", "config_dir: " + config.string() + " ")) {
-        return ::testing::AssertionFailure() << "crusher.yaml: expected two `config_dir: ..`";
-      }
-    }
-    if (!ReplaceOnce(&cell, "policy: greedy", "policy: " + policy))
-      return ::testing::AssertionFailure() << "crusher.yaml: no `policy: greedy`";
-    std::ofstream(dir_ / "crusher.yaml") << cell;
-    std::ofstream(dir_ / "hrcd.yaml")
-        << "data_dir: " << (dir_ / "data").string() << "\n"
-        << "socket: {path: " << (dir_ / "s.sock").string() << "}\n"
-        << "plugin_dirs: [" << (fs::path(bin_) / "hrc-plugins").string() << "]\n"
-        << "log_level: info\n"
-        << "cell: " << (dir_ / "crusher.yaml").string() << "\n";
+    if (auto ok = e2e::WriteCrusherCell(src_, dir_, policy); !ok) return ok;
+    e2e::WriteHrcdYaml(dir_,
+                       {dir_ / "data", {fs::path(bin_) / "hrc-plugins"}, dir_ / "crusher.yaml"});
     return ::testing::AssertionSuccess();
   }
 
@@ -201,11 +178,8 @@ class CrusherRun {
   bool Serving() const { return e2e::Connectable(dir_ / "s.sock"); }
 
   void Start(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
-                                     (dir_ / "hrcd.yaml").string()};
-    args.insert(args.end(), extra.begin(), extra.end());
-    pid_ = e2e::SpawnLogged(args, dir_ / "hrcd.log");
-    EXPECT_GT(pid_, 0) << "spawn " << args[0];
+    pid_ = e2e::SpawnHrcd(bin_, dir_, extra);
+    EXPECT_GT(pid_, 0) << "spawn hrcd in " << bin_;
   }
 
   // Starts hrcd on the log as it is, reads `hrcctl state --json`, stops it.

@@ -64,33 +64,20 @@ Log Read(const fs::path& dir) {
   return l;
 }
 
-std::string ReplaceAll(std::string s, const std::string& from, const std::string& to) {
-  for (size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) {
-    s.replace(p, from.size(), to);
-  }
-  return s;
-}
+class CrusherManual : public e2e::HrcdScenario {
+ protected:
+  CrusherManual() : HrcdScenario("hrcd_crusher_manual") {}
+};
 
-TEST(CrusherManual, AManualTaskDoneLeavesTheWorkersLaterPressesAsTheSeedGives) {
-  const std::string src = Env("HRC_SOURCE_DIR"), bin = Env("HRC_BINARY_DIR");
-  if (src.empty() || bin.empty()) GTEST_SKIP() << "run through ctest";
-  const fs::path dir = e2e::TestDir("hrcd_crusher_manual");
-  const fs::path config = fs::path(src) / "config";
-  std::string cell = Slurp(config / "cells/crusher.yaml");
-  cell = ReplaceAll(cell, "model: ../models/", "model: " + (config / "models").string() + "/");
-  cell = ReplaceAll(cell, "config_dir: ..", "config_dir: " + config.string());
-  std::ofstream(dir / "crusher.yaml") << cell;
-  std::ofstream(dir / "hrcd.yaml")
-      << "data_dir: " << (dir / "data").string() << "\n"
-      << "socket: {path: " << (dir / "s.sock").string() << "}\n"
-      << "plugin_dirs: [" << (fs::path(bin) / "hrc-plugins").string() << "]\n"
-      << "log_level: info\n"
-      << "cell: " << (dir / "crusher.yaml").string() << "\n";
+TEST_F(CrusherManual, AManualTaskDoneLeavesTheWorkersLaterPressesAsTheSeedGives) {
+  const std::string& bin = bin_;
+  const fs::path& dir = dir_;
+  ASSERT_TRUE(e2e::WriteCrusherCell(src_, dir, "greedy"));
+  e2e::WriteHrcdYaml(dir, {dir / "data", {fs::path(bin) / "hrc-plugins"}, dir / "crusher.yaml"});
   // --realtime so that the signal lands while the worker is on a task (ten virtual seconds
   // per wall second: a human task lasts several virtual seconds).
-  pid_t pid = e2e::SpawnLogged({(fs::path(bin) / "daemon/core/hrcd").string(), "--config",
-                                (dir / "hrcd.yaml").string(), "--realtime", "--time-scale", "10"},
-                               dir / "hrcd.log");
+  pid_ = e2e::SpawnHrcd(bin, dir, {"--realtime", "--time-scale", "10"});
+  const pid_t pid = pid_;
   ASSERT_GT(pid, 0);
   auto wait_log = [&](auto pred, int ms) {
     auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
@@ -113,6 +100,7 @@ TEST(CrusherManual, AManualTaskDoneLeavesTheWorkersLaterPressesAsTheSeedGives) {
   EXPECT_TRUE(wait_log([](const Log& l) { return l.finished; }, 300000)) << Slurp(dir / "hrcd.log");
   kill(pid, SIGTERM);
   EXPECT_EQ(e2e::WaitExit(pid, 30000), 0) << Slurp(dir / "hrcd.log");
+  pid_ = 0;
 
   Log l = Read(dir / "data");
   ASSERT_TRUE(l.finished);
@@ -139,7 +127,6 @@ TEST(CrusherManual, AManualTaskDoneLeavesTheWorkersLaterPressesAsTheSeedGives) {
   EXPECT_GT(later, 0u) << "no task after the manual one";
   EXPECT_NE(Slurp(dir / "hrcd.log").find("by another signal; the simulated press"),
             std::string::npos);
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -67,12 +67,9 @@ class DaemonCtlTest : public ::testing::Test {
     dir_ = hrc::e2e::TestDir("hrcd_ctl");
     sock_ = (dir_ / "s.sock").string();
     data_ = dir_ / "data";
-    std::ofstream(dir_ / "hrcd.yaml")
-        << "data_dir: " << data_.string() << "\n"
-        << "socket: {path: " << sock_ << "}\n"
-        << "plugin_dirs: [" << (fs::path(bin_) / "hrc-plugins").string() << "]\n"
-        << "log_level: info\n"
-        << "cell: " << (fs::path(src_) / "config/cells/table_script.yaml").string() << "\n";
+    hrc::e2e::WriteHrcdYaml(dir_, {data_,
+                                   {fs::path(bin_) / "hrc-plugins"},
+                                   fs::path(src_) / "config/cells/table_script.yaml"});
   }
 
   void TearDown() override {
@@ -84,10 +81,8 @@ class DaemonCtlTest : public ::testing::Test {
   }
 
   void StartDaemon() {
-    std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
-                                     (dir_ / "hrcd.yaml").string()};
-    pid_ = hrc::e2e::SpawnLogged(args, dir_ / "hrcd.log");
-    ASSERT_GT(pid_, 0) << "spawn " << args[0];
+    pid_ = hrc::e2e::SpawnHrcd(bin_, dir_);
+    ASSERT_GT(pid_, 0) << "spawn hrcd in " << bin_;
   }
 
   // Waits for hrcd to exit; its exit status (128+signal if killed), or -1 after timeout_ms.

@@ -64,40 +64,22 @@ Transcript Read(const fs::path& dir) {
   return t;
 }
 
-class DaemonTest : public ::testing::Test {
+class DaemonTest : public e2e::HrcdScenario {
  protected:
+  DaemonTest() : HrcdScenario("hrcd_e2e") {}
   void SetUp() override {
-    src_ = Env("HRC_SOURCE_DIR");
-    bin_ = Env("HRC_BINARY_DIR");
-    if (src_.empty() || bin_.empty()) GTEST_SKIP() << "run through ctest";
-    dir_ = e2e::TestDir("hrcd_e2e");
-    WriteConfig(dir_ / "hrcd.yaml", dir_ / "data");
-  }
-  void TearDown() override {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-    if (!dir_.empty() && !HasFailure()) fs::remove_all(dir_);
-  }
-
-  void WriteConfig(const fs::path& file, const fs::path& data) {
-    std::ofstream(file) << "data_dir: " << data.string() << "\n"
-                        << "socket: {path: " << (dir_ / "s.sock").string() << "}\n"
-                        << "snapshot: {every_events: 7, every_seconds: 0}\n"
-                        << "plugin_dirs: [" << (fs::path(bin_) / "hrc-plugins").string()
-                        << "]\n"
-                        << "log_level: warn\n"
-                        << "cell: " << (fs::path(src_) / "config/cells/table_script.yaml").string()
-                        << "\n";
+    HrcdScenario::SetUp();
+    if (IsSkipped()) return;
+    e2e::WriteHrcdYaml(dir_, {dir_ / "data",
+                              {fs::path(bin_) / "hrc-plugins"},
+                              fs::path(src_) / "config/cells/table_script.yaml",
+                              "warn",
+                              "snapshot: {every_events: 7, every_seconds: 0}\n"});
   }
 
   pid_t Start(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
-                                     (dir_ / "hrcd.yaml").string()};
-    for (const auto& e : extra) args.push_back(e);
-    pid_ = e2e::SpawnLogged(args, dir_ / "hrcd.log");
-    EXPECT_GT(pid_, 0) << "spawn " << args[0];
+    pid_ = e2e::SpawnHrcd(bin_, dir_, extra);
+    EXPECT_GT(pid_, 0) << "spawn hrcd in " << bin_;
     return pid_;
   }
 
@@ -131,9 +113,6 @@ class DaemonTest : public ::testing::Test {
     return e2e::RunHrcctl(bin_, args, dir_ / "ctl.out", out);
   }
 
-  std::string src_, bin_;
-  fs::path dir_;
-  pid_t pid_ = 0;
 };
 
 TEST_F(DaemonTest, SequenceOneRunsToCompletionAndVerifies) {

@@ -1,6 +1,7 @@
 // tests/e2e_util.h — what the end-to-end scenarios of tests/ share: the environment the
 // hrc_test() harness sets, whole-file reads, starting hrcd (or any program) with its
-// output appended to a log, waiting for it, and asking whether a Unix socket accepts.
+// output appended to a log, waiting for it, asking whether a Unix socket accepts, an
+// hrcd.yaml writer and a fixture for scenarios that run hrcd.
 // Header-only, test code only.
 #pragma once
 
@@ -99,6 +100,102 @@ inline std::filesystem::path TestDir(const std::string& prefix) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+// The hrcd.yaml of a scenario (WriteHrcdYaml): the socket is always <dir>/s.sock.
+struct HrcdYaml {
+  HrcdYaml(std::filesystem::path data_dir, std::vector<std::filesystem::path> plugin_dir_list,
+           std::filesystem::path cell_file, std::string level = "info", std::string more = "")
+      : data(std::move(data_dir)),
+        plugin_dirs(std::move(plugin_dir_list)),
+        cell(std::move(cell_file)),
+        log_level(std::move(level)),
+        extra(std::move(more)) {}
+  std::filesystem::path data;                      // data_dir
+  std::vector<std::filesystem::path> plugin_dirs;  // plugin_dirs, in order
+  std::filesystem::path cell;                      // cell
+  std::string log_level;                           // log_level
+  std::string extra;  // more top-level lines ("snapshot: {every_events: 7}\n"), each with '\n'
+};
+
+// Writes `y` to <dir>/hrcd.yaml.
+inline void WriteHrcdYaml(const std::filesystem::path& dir, const HrcdYaml& y) {
+  std::ofstream f(dir / "hrcd.yaml");
+  f << "data_dir: " << y.data.string() << "\n"
+    << "socket: {path: " << (dir / "s.sock").string() << "}\n"
+    << "plugin_dirs: [";
+  for (size_t i = 0; i < y.plugin_dirs.size(); ++i) {
+    f << (i ? ", " : "") << y.plugin_dirs[i].string();
+  }
+  f << "]\n"
+    << y.extra << "log_level: " << y.log_level << "\n"
+    << "cell: " << y.cell.string() << "\n";
+}
+
+// Starts the built hrcd (under HRC_BINARY_DIR `bin`) on <dir>/hrcd.yaml with `extra`
+// arguments, its output appended to <dir>/hrcd.log; the pid, or -1.
+inline pid_t SpawnHrcd(const std::string& bin, const std::filesystem::path& dir,
+                       const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {(std::filesystem::path(bin) / "daemon/core/hrcd").string(),
+                                   "--config", (dir / "hrcd.yaml").string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return SpawnLogged(args, dir / "hrcd.log");
+}
+
+// The fixture of a scenario that runs hrcd: the source and binary dirs from ctest (the
+// test skips outside ctest), a fresh TestDir, and the daemon in pid_ killed at the end.
+// The directory is removed unless the test failed.
+class HrcdScenario : public ::testing::Test {
+ protected:
+  explicit HrcdScenario(std::string prefix) : prefix_(std::move(prefix)) {}
+  void SetUp() override {
+    src_ = Env("HRC_SOURCE_DIR");
+    bin_ = Env("HRC_BINARY_DIR");
+    if (src_.empty() || bin_.empty()) GTEST_SKIP() << "run through ctest";
+    dir_ = TestDir(prefix_);
+  }
+  void TearDown() override {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    if (!dir_.empty() && !HasFailure()) std::filesystem::remove_all(dir_);
+  }
+
+  std::string src_, bin_;
+  std::filesystem::path dir_;
+  pid_t pid_ = 0;
+
+ private:
+  std::string prefix_;
+};
+
+// Writes <dir>/crusher.yaml: the shipped config/cells/crusher.yaml (under the source dir
+// `src`) with absolute paths and the allocation `policy`; a failure names what the
+// shipped file no longer has.
+inline ::testing::AssertionResult WriteCrusherCell(const std::string& src,
+                                                   const std::filesystem::path& dir,
+                                                   const std::string& policy) {
+  auto replace_once = [](std::string* s, const std::string& from, const std::string& to) {
+    auto p = s->find(from);
+    if (p == std::string::npos) return false;
+    s->replace(p, from.size(), to);
+    return true;
+  };
+  const std::filesystem::path config = std::filesystem::path(src) / "config";
+  std::string cell = Slurp(config / "cells/crusher.yaml");
+  if (!replace_once(&cell, "model: ../models/", "model: " + (config / "models").string() + "/"))
+    return ::testing::AssertionFailure() << "crusher.yaml: no `model: ../models/`";
+  for (int k = 0; k < 2; ++k) {
+    if (!replace_once(&cell, "config_dir: ..\n", "config_dir: " + config.string() + "\n") &&
+        !replace_once(&cell, "config_dir: .. ", "config_dir: " + config.string() + " ")) {
+      return ::testing::AssertionFailure() << "crusher.yaml: expected two `config_dir: ..`";
+    }
+  }
+  if (!replace_once(&cell, "policy: greedy", "policy: " + policy))
+    return ::testing::AssertionFailure() << "crusher.yaml: no `policy: greedy`";
+  std::ofstream(dir / "crusher.yaml") << cell;
+  return ::testing::AssertionSuccess();
 }
 
 // Runs the built hrcctl (under HRC_BINARY_DIR `bin`) with `args` (already shell-safe:

@@ -78,21 +78,9 @@ size_t CountKind(const Log& l, const std::string& kind) {
   return n;
 }
 
-class PluginFaultsTest : public ::testing::Test {
+class PluginFaultsTest : public e2e::HrcdScenario {
  protected:
-  void SetUp() override {
-    src_ = Env("HRC_SOURCE_DIR");
-    bin_ = Env("HRC_BINARY_DIR");
-    if (src_.empty() || bin_.empty()) GTEST_SKIP() << "run through ctest";
-    dir_ = e2e::TestDir("hrcd_faults");
-  }
-  void TearDown() override {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-    if (!dir_.empty() && !HasFailure()) fs::remove_all(dir_);
-  }
+  PluginFaultsTest() : HrcdScenario("hrcd_faults") {}
 
   // The table cell with `routes` (YAML lines under actions:) and test.faulty's mode.
   void Configure(const std::string& routes, const std::string& mode, int hang_ms, int max_hangs,
@@ -107,21 +95,16 @@ class PluginFaultsTest : public ::testing::Test {
                         << routes << "plugins:\n  sim.script:\n    script: " << script << "\n"
                         << "  test.faulty: {mode: " << mode << "}\n"
                         << "seeds: {world: 1}\n";
-    std::ofstream(dir_ / "hrcd.yaml")
-        << "data_dir: " << (dir_ / "data").string() << "\n"
-        << "socket: {path: " << (dir_ / "s.sock").string() << "}\n"
-        << "plugin_dirs: [" << (fs::path(bin_) / "hrc-plugins").string() << ", " << HRC_FAULTY_DIR
-        << "]\n"
-        << "watchdog: {hang_ms: " << hang_ms << ", max_hangs: " << max_hangs << "}\n"
-        << "log_level: info\n"
-        << "cell: " << cell.string() << "\n";
+    e2e::WriteHrcdYaml(dir_, {dir_ / "data",
+                              {fs::path(bin_) / "hrc-plugins", HRC_FAULTY_DIR},
+                              cell,
+                              "info",
+                              "watchdog: {hang_ms: " + std::to_string(hang_ms) +
+                                  ", max_hangs: " + std::to_string(max_hangs) + "}\n"});
   }
 
   void Start(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
-                                     (dir_ / "hrcd.yaml").string()};
-    args.insert(args.end(), extra.begin(), extra.end());
-    pid_ = e2e::SpawnLogged(args, dir_ / "hrcd.log");
+    pid_ = e2e::SpawnHrcd(bin_, dir_, extra);
     ASSERT_GT(pid_, 0);
     for (int i = 0; i < 2000 && !e2e::Connectable(dir_ / "s.sock"); ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -168,9 +151,6 @@ class PluginFaultsTest : public ::testing::Test {
     return json::object();
   }
 
-  std::string src_, bin_;
-  fs::path dir_;
-  pid_t pid_ = 0;
 };
 
 TEST_F(PluginFaultsTest, AThrowingSpeechPluginIsLoggedRecordedAndCounted) {

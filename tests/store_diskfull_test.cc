@@ -116,12 +116,11 @@ class DiskFull : public ::testing::Test {
                                           "  - id: done\n"
                                           "    final: true\n";
     std::ofstream(dir_ / "cell.yaml") << "name: diskfull\nmodel: model.yaml\n";
-    std::ofstream(dir_ / "hrcd.yaml") << "data_dir: " << data_.string() << "\n"
-                                      << "socket: {path: " << (dir_ / "s.sock").string() << "}\n"
-                                      << "snapshot: {every_events: 0, every_seconds: 0}\n"
-                                      << "plugin_dirs: [" << (dir_ / "plugins").string() << "]\n"
-                                      << "log_level: warn\n"
-                                      << "cell: " << (dir_ / "cell.yaml").string() << "\n";
+    e2e::WriteHrcdYaml(dir_, {data_,
+                              {dir_ / "plugins"},
+                              dir_ / "cell.yaml",
+                              "warn",
+                              "snapshot: {every_events: 0, every_seconds: 0}\n"});
   }
   void TearDown() override {
     if (pid_ > 0) {
@@ -140,9 +139,7 @@ class DiskFull : public ::testing::Test {
 };
 
 TEST_F(DiskFull, SegmentRollOnAFullDiskIsReadOnlyNotACrash) {
-  pid_ = e2e::SpawnLogged(
-      {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config", (dir_ / "hrcd.yaml").string()},
-      dir_ / "hrcd.log");
+  pid_ = e2e::SpawnHrcd(bin_, dir_);
   ASSERT_GT(pid_, 0);
   for (int i = 0; i < 1000 && !e2e::Connectable(dir_ / "s.sock"); ++i) {
     ASSERT_EQ(e2e::WaitExit(pid_, 10), -1) << "hrcd exited at start:\n" << Log();

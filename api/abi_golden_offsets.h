@@ -90,6 +90,27 @@ HRC_GOLDEN_ASSERT(sizeof(hrc_world) >= HRC_GOLDEN_V1_0_WORLD_SIZE, "hrc_world sh
 HRC_GOLDEN_ASSERT(sizeof(hrc_plugin) >= HRC_GOLDEN_V1_0_PLUGIN_SIZE, "hrc_plugin shrank");
 HRC_GOLDEN_ASSERT(sizeof(hrc_plugin_descriptor) >= HRC_GOLDEN_V1_0_DESCRIPTOR_SIZE,
                   "hrc_plugin_descriptor shrank");
+
+/* ABI 1.1: appended fields and the extension structs. */
+HRC_GOLDEN(hrc_host, get_extension, 80);
+HRC_GOLDEN_SIZE(hrc_host, 88);
+HRC_GOLDEN(hrc_plugin, get_extension, 48);
+HRC_GOLDEN_SIZE(hrc_plugin, 56);
+HRC_GOLDEN(hrc_plugin_descriptor, init, 72);
+HRC_GOLDEN(hrc_plugin_descriptor, deinit, 80);
+HRC_GOLDEN(hrc_plugin_descriptor, max_instances, 88);
+HRC_GOLDEN(hrc_plugin_descriptor, reserved, 92);
+HRC_GOLDEN_SIZE(hrc_plugin_descriptor, 96);
+HRC_GOLDEN(hrc_host_info, size, 0);
+HRC_GOLDEN(hrc_host_info, instance_id, 8);
+HRC_GOLDEN(hrc_host_info, library_id, 16);
+HRC_GOLDEN(hrc_host_info, plugin_path, 24);
+HRC_GOLDEN(hrc_host_info, host_abi_major, 32);
+HRC_GOLDEN(hrc_host_info, host_abi_minor, 36);
+HRC_GOLDEN(hrc_host_streaming, size, 0);
+HRC_GOLDEN(hrc_host_streaming, wait, 8);
+HRC_GOLDEN(hrc_plugin_clock, size, 0);
+HRC_GOLDEN(hrc_plugin_clock, advanced, 8);
 #endif /* LP64 */
 
 #endif /* HRC_ABI_GOLDEN_OFFSETS_H_ */

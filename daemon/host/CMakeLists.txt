@@ -39,17 +39,33 @@ if(HRC_BUILD_TESTS)
                  NO_INSTALL)
   hrc_defaults(hrc_test_plugin_world)
 
+  # ABI 1.1 (docs/plugins.md, "ABI 1.1"): a binary with the frozen 1.0 layout (its own
+  # structs, not hrc/plugin.h), a 1.1 plugin with extensions, instances, init/deinit and
+  # streaming actions, and a toy 30 Hz world for the streaming scenario in tests/.
+  hrc_add_plugin(hrc_test_plugin_abi10 SOURCES testdata/abi10_plugin.c OUTPUT_DIR ${_td}
+                 NO_INSTALL)
+  hrc_defaults(hrc_test_plugin_abi10)
+  set_target_properties(hrc_test_plugin_abi10 PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+  hrc_add_plugin(hrc_test_plugin_ext SOURCES testdata/ext_plugin.cc OUTPUT_DIR ${_td}
+                 LIBS nlohmann_json::nlohmann_json NO_INSTALL)
+  hrc_defaults(hrc_test_plugin_ext)
+  hrc_add_plugin(hrc_test_plugin_ticker SOURCES testdata/tick_world.cc OUTPUT_DIR ${_td}
+                 LIBS nlohmann_json::nlohmann_json NO_INSTALL)
+  hrc_defaults(hrc_test_plugin_ticker)
+
   hrc_test(plugin_host_test SOURCES plugin_host_test.cc LIBS hrc_host TIMEOUT 60)
   add_dependencies(plugin_host_test hrc_test_plugin_a hrc_test_plugin_b hrc_test_plugin_abi2
-                   hrc_test_plugin_world)
+                   hrc_test_plugin_world hrc_test_plugin_abi10 hrc_test_plugin_ext)
   target_compile_definitions(plugin_host_test PRIVATE
     HRC_TP_A="$<TARGET_FILE:hrc_test_plugin_a>"
     HRC_TP_B="$<TARGET_FILE:hrc_test_plugin_b>"
     HRC_TP_ABI2="$<TARGET_FILE:hrc_test_plugin_abi2>"
-    HRC_TP_WORLD="$<TARGET_FILE:hrc_test_plugin_world>")
+    HRC_TP_WORLD="$<TARGET_FILE:hrc_test_plugin_world>"
+    HRC_TP_ABI10="$<TARGET_FILE:hrc_test_plugin_abi10>"
+    HRC_TP_EXT="$<TARGET_FILE:hrc_test_plugin_ext>")
 
   # hrc_add_plugin's version script: only hrc_plugin_entry is exported.
-  foreach(p a world)
+  foreach(p a world ext)
     add_test(NAME plugin_exports_only_entry_${p}
       COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:hrc_test_plugin_${p}> -DNM=${CMAKE_NM}
               -P ${CMAKE_CURRENT_SOURCE_DIR}/testdata/check_exports.cmake)

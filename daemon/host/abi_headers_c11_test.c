@@ -6,8 +6,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "hrc/plugin.h"
 #include "abi_golden_offsets.h" /* every field's offset, fixed (api/abi_golden_offsets.h) */
+#include "hrc/plugin.h"
 
 _Static_assert(offsetof(hrc_plugin_descriptor, size) == 0, "descriptor starts with size");
 _Static_assert(offsetof(hrc_host, size) == 0, "host starts with size");
@@ -48,7 +48,8 @@ static hrc_status c_start(const hrc_plugin* self, hrc_request_id id, const char*
                           g_host->now_vtime(g_host->ctx));
 }
 static void c_destroy(const hrc_plugin* self) { (void)self; }
-static const hrc_plugin kInstance = {sizeof(hrc_plugin), NULL, c_start, NULL, c_destroy, NULL};
+static const hrc_plugin kInstance = {sizeof(hrc_plugin), NULL, c_start, NULL,
+                                     c_destroy,          NULL, NULL};
 static const hrc_plugin* c_create(const hrc_host* host) {
   g_host = host;
   return &kInstance;
@@ -63,7 +64,11 @@ static const hrc_plugin_descriptor kDesc = {sizeof(hrc_plugin_descriptor),
                                             NULL,
                                             kActions,
                                             NULL,
-                                            c_create};
+                                            c_create,
+                                            NULL,
+                                            NULL,
+                                            0,
+                                            0};
 
 #define CHECK(c)                                              \
   do {                                                        \

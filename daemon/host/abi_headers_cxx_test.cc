@@ -98,6 +98,38 @@ TEST(AbiHeaders, TrampolinesCompleteAndCatch) {
   p->destroy(p);
 }
 
+// ABI 1.1 in the SDK: the macro fills the appended descriptor fields (no Init/Deinit on
+// this class: NULL; one instance), the instance offers hrc.clock/1 and NULL for an unknown
+// id, and Host's 1.1 calls read nothing past a 1.0 host's size.
+TEST(AbiHeaders, Abi11FieldsAndExtensions) {
+  const hrc_plugin_descriptor* d = hrc_plugin_entry();
+  EXPECT_EQ(d->init, nullptr);
+  EXPECT_EQ(d->deinit, nullptr);
+  EXPECT_EQ(d->max_instances, 1u);
+  hrc_host h = FakeHost();
+  const hrc_plugin* p = d->create(&h);
+  ASSERT_NE(p, nullptr);
+  ASSERT_GE(p->size, offsetof(hrc_plugin, get_extension) + sizeof(void*));
+  ASSERT_NE(p->get_extension, nullptr);
+  const auto* clock = static_cast<const hrc_plugin_clock*>(p->get_extension(p, HRC_EXT_CLOCK));
+  ASSERT_NE(clock, nullptr);
+  EXPECT_EQ(clock->size, sizeof(hrc_plugin_clock));
+  clock->advanced(p, 10);  // the default Advanced: nothing
+  EXPECT_EQ(p->get_extension(p, "hrc.clock/2"), nullptr);
+  EXPECT_EQ(p->get_extension(p, "no.such/1"), nullptr);
+  // A 1.0 host: 80 bytes, so get_extension (at 80) is not there, whatever follows.
+  hrc_host old = FakeHost();
+  old.size = HRC_GOLDEN_V1_0_HOST_SIZE;
+  old.get_extension = [](void*, const char*) -> const void* {
+    return reinterpret_cast<const void*>(1);
+  };
+  hrc::sdk::Host sdk_old(&old);
+  EXPECT_EQ(sdk_old.RawExtension(HRC_EXT_HOST_INFO), nullptr);
+  EXPECT_EQ(sdk_old.Info(), nullptr);
+  EXPECT_EQ(sdk_old.Wait({1, 0, 0}), HRC_E_UNSUPPORTED);
+  p->destroy(p);
+}
+
 TEST(AbiHeaders, JsonStringEscapes) {
   EXPECT_EQ(hrc::sdk::Host::JsonString("a\"b\\c\n\x01"), "\"a\\\"b\\\\c\\n\\u0001\"");
   EXPECT_EQ(hrc::sdk::Host::JsonString("h\xc3\xa9"), "\"h\xc3\xa9\"");

@@ -59,28 +59,30 @@ const char* NoticeKindName(NoticeKind k) {
 }
 
 nlohmann::json PluginInfo::ToJson() const {
-  return nlohmann::json{{"id", id},
-                        {"version", version},
-                        {"kind", kind},
-                        {"file", file},
-                        {"sha256", sha256},
-                        {"abi", std::to_string(abi_major) + "." + std::to_string(abi_minor)},
-                        {"actions", actions},
-                        {"event_types", event_types},
-                        {"description", description},
-                        {"health", health},
-                        {"hangs", hangs},
-                        {"failures", failures},
-                        {"errors", errors},
-                        {"routes", routes},
-                        {"serves", serves},
-                        {"in_flight",
-                         {{"count", in_flight},
-                          {"oldest", in_flight_oldest.empty() ? nlohmann::json(nullptr)
-                                                              : nlohmann::json(in_flight_oldest)},
-                          {"oldest_age_ms", in_flight_oldest_age_ms},
-                          {"hung", in_flight_hung},
-                          {"requests", in_flight_requests}}}};
+  nlohmann::json j{{"id", id},
+                   {"version", version},
+                   {"kind", kind},
+                   {"file", file},
+                   {"sha256", sha256},
+                   {"abi", std::to_string(abi_major) + "." + std::to_string(abi_minor)},
+                   {"actions", actions},
+                   {"event_types", event_types},
+                   {"description", description},
+                   {"health", health},
+                   {"hangs", hangs},
+                   {"failures", failures},
+                   {"errors", errors},
+                   {"routes", routes},
+                   {"serves", serves},
+                   {"in_flight",
+                    {{"count", in_flight},
+                     {"oldest", in_flight_oldest.empty() ? nlohmann::json(nullptr)
+                                                         : nlohmann::json(in_flight_oldest)},
+                     {"oldest_age_ms", in_flight_oldest_age_ms},
+                     {"hung", in_flight_hung},
+                     {"requests", in_flight_requests}}}};
+  if (!instance_of.empty()) j["instance_of"] = instance_of;
+  return j;
 }
 
 namespace {
@@ -228,18 +230,35 @@ class PluginHost::Impl {
  public:
   enum class Health { kOk, kUnhealthy, kDisabled };
 
-  // One loaded library and its instance. Address-stable (held by unique_ptr); its
-  // `services.ctx` points at it.
+  // One loaded library (dlopen handle, descriptor, init/deinit): ABI 1.1 lets it make
+  // several instances.
+  struct Library {
+    std::string file;
+    std::string id;  // the descriptor's id
+    void* dl = nullptr;
+    const hrc_plugin_descriptor* desc = nullptr;
+    void (*deinit)(void) = nullptr;  // set once init succeeded (or there is none)
+    bool inited = false;
+  };
+
+  // One instance of a library. Address-stable (held by unique_ptr); its `services.ctx`
+  // points at it.
   struct Loaded {
     Impl* impl = nullptr;
     size_t index = 0;
+    size_t lib = 0;   // index into libs_
     PluginInfo info;  // health/hangs fields are filled by List()
     std::set<std::string> event_types;
     std::set<std::string> actions;
     bool is_world = false;
-    void* dl = nullptr;
     const hrc_plugin_descriptor* desc = nullptr;
     const hrc_plugin* inst = nullptr;
+    // ABI 1.1: what the instance offers (hrc_plugin.get_extension; NULL for 1.0) and its
+    // clock extension, and what the host tells it about itself.
+    const void* (*get_extension)(const hrc_plugin*, const char*) = nullptr;
+    const hrc_plugin_clock* clock = nullptr;
+    std::string library_id;
+    hrc_host_info host_info{};
     hrc_status (*start)(const hrc_plugin*, hrc_request_id, const char*, const char*, size_t,
                         hrc_vtime) = nullptr;
     void (*cancel)(const hrc_plugin*, hrc_request_id) = nullptr;
@@ -262,6 +281,10 @@ class PluginHost::Impl {
     // watchdog waits answer_timeout for the completion.
     std::optional<std::chrono::steady_clock::time_point> accepted;
     bool hang_reported = false;
+    // hrc.streaming/1: the plugin declared it waits on the world (until = kNoTime: the
+    // next advance) — not in flight for the core, nor for the watchdog.
+    bool waiting = false;
+    VTime wait_until = kNoTime;
   };
   struct Job {
     RequestId id;
@@ -313,9 +336,16 @@ class PluginHost::Impl {
   std::vector<PluginInfo> List() const;
   std::vector<std::string> Worlds() const;
   Result<Loaded*> World(const std::string& id);
+  const void* PluginExtension(const std::string& plugin, const char* ext) const;
+  std::vector<RequestId> Waiting() const;
+  VTime NextWake() const;
+  size_t AdvanceClock(VTime t);
 
  private:
   Status LoadFile(const std::filesystem::path& file);
+  // Creates instance `id` of library `lib` (ABI 1.1: one of several), the last entry of
+  // plugins_ (its config already set).
+  Status CreateInstance(size_t lib, const std::string& id);
   Status CheckRoutes() const;
   Result<size_t> RouteIndex(const std::string& action) const;
   void RunStart(size_t plugin, RequestId id, const std::string& action, const std::string& args,
@@ -338,10 +368,13 @@ class PluginHost::Impl {
   static int SvcIsCancelled(void* ctx, hrc_request_id id);
   static hrc_status SvcFrameGet(void* ctx, uint64_t frame_id, hrc_frame* out);
   static void SvcFrameRelease(void* ctx, uint64_t frame_id);
+  static const void* SvcGetExtension(void* ctx, const char* id);
+  static hrc_status SvcWait(void* ctx, hrc_request_id id, hrc_vtime until);
 
   const HostOptions options_;
   HostSink* const sink_;  // not owned; outlives the host
   // Written only during Load (before threads start) and Shutdown (after they stop).
+  std::vector<std::unique_ptr<Library>> libs_;
   std::vector<std::unique_ptr<Loaded>> plugins_;
 
   mutable std::mutex mu_;
@@ -389,7 +422,20 @@ Status PluginHost::Impl::Load() {
   }
   files.insert(files.end(), options_.plugin_files.begin(), options_.plugin_files.end());
   for (const auto& f : files) HRC_RETURN_IF_ERROR(LoadFile(std::filesystem::absolute(f)));
-  // Config for a plugin that is not loaded is allowed (optional plugins).
+  // Config for a plugin that is not loaded is allowed (optional plugins); an instance of a
+  // library that is not loaded is a mistake.
+  for (const auto& [id, section] : options_.plugin_config) {
+    if (!section.is_object() || !section.contains("instance_of")) continue;
+    const nlohmann::json& of = section["instance_of"];
+    const bool known = of.is_string() &&
+                       std::any_of(libs_.begin(), libs_.end(),
+                                   [&](const auto& l) { return l->id == of.get<std::string>(); });
+    if (!known) {
+      return NotFound("config section of plugin '" + id + "': instance_of " + of.dump() +
+                      " names no loaded plugin library; name the id of a library in the plugin "
+                      "directories (docs/plugins.md, \"Instances\")");
+    }
+  }
   return CheckRoutes();
 }
 
@@ -399,19 +445,17 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
   Result<std::string> hash = FileSha256(file);
   if (!hash.ok()) return hash.status();
 
-  auto p = std::make_unique<Loaded>();
-  p->impl = this;
-  p->index = plugins_.size();
-  p->info.file = f;
-  p->info.sha256 = *hash;
-  p->dl = ::dlopen(f.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (p->dl == nullptr) {
+  auto lib = std::make_unique<Library>();
+  lib->file = f;
+  lib->dl = ::dlopen(f.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (lib->dl == nullptr) {
     const char* e = ::dlerror();
     return InvalidArgument("plugin file " + f + ": dlopen failed: " + (e ? e : "unknown error"));
   }
-  // From here on `p` owns the handle; plugins_ takes it so Shutdown closes it on failure.
-  Loaded* lp = p.get();
-  plugins_.push_back(std::move(p));
+  // From here on libs_ owns the handle, so Shutdown closes it on failure.
+  Library* lp = lib.get();
+  const size_t lib_index = libs_.size();
+  libs_.push_back(std::move(lib));
 
   void* sym = ::dlsym(lp->dl, HRC_PLUGIN_ENTRY_SYMBOL);
   if (sym == nullptr) {
@@ -429,8 +473,11 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
     return InvalidArgument("plugin file " + f + ": descriptor size " + std::to_string(d->size) +
                            " is too small to hold an ABI version");
   }
-  lp->info.abi_major = d->abi_major;
-  lp->info.abi_minor = d->abi_minor;
+  PluginInfo info;
+  info.file = f;
+  info.sha256 = *hash;
+  info.abi_major = d->abi_major;
+  info.abi_minor = d->abi_minor;
   if (d->abi_major != HRC_ABI_MAJOR) {
     return FailedPrecondition(
         "plugin file " + f + " was built for plugin ABI " + std::to_string(d->abi_major) + "." +
@@ -449,44 +496,119 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
     return InvalidArgument("plugin file " + f + ": descriptor lacks id, version, kind or create");
   }
   lp->desc = d;
-  lp->info.id = d->id;
-  lp->info.version = d->version;
-  lp->info.kind = d->kind;
-  lp->info.description = d->description ? d->description : "";
-  if (!KnownKind(lp->info.kind)) {
-    return InvalidArgument("plugin file " + f + " (" + lp->info.id + ") has kind '" +
-                           lp->info.kind +
+  lp->id = d->id;
+  info.id = d->id;
+  info.version = d->version;
+  info.kind = d->kind;
+  info.description = d->description ? d->description : "";
+  if (!KnownKind(info.kind)) {
+    return InvalidArgument("plugin file " + f + " (" + info.id + ") has kind '" + info.kind +
                            "'; this hrcd knows " HRC_KIND_PERCEPTION ", " HRC_KIND_ALLOCATION
                            ", " HRC_KIND_MOTION ", " HRC_KIND_SPEECH ", " HRC_KIND_WORLD);
   }
-  lp->is_world = lp->info.kind == HRC_KIND_WORLD;
-  for (size_t i = 0; i + 1 < plugins_.size(); ++i) {
-    if (plugins_[i]->info.id == lp->info.id) {
-      return FailedPrecondition("plugin id '" + lp->info.id + "' is declared by both " +
-                                plugins_[i]->info.file + " and " + f +
-                                "; remove one from the plugin directories");
+  for (size_t i = 0; i < lib_index; ++i) {
+    if (libs_[i]->id == lp->id) {
+      return FailedPrecondition("plugin id '" + lp->id + "' is declared by both " + libs_[i]->file +
+                                " and " + f + "; remove one from the plugin directories");
     }
   }
   Result<std::vector<std::string>> ev = ReadList(d->event_types, "event_types", f);
   if (!ev.ok()) return ev.status();
   Result<std::vector<std::string>> ac = ReadList(d->actions, "actions", f);
   if (!ac.ok()) return ac.status();
-  lp->info.event_types = *ev;
-  lp->info.actions = *ac;
-  lp->event_types.insert(ev->begin(), ev->end());
-  lp->actions.insert(ac->begin(), ac->end());
+  info.event_types = *ev;
+  info.actions = *ac;
 
-  auto cfg = options_.plugin_config.find(lp->info.id);
-  if (cfg != options_.plugin_config.end()) {
-    if (!cfg->second.is_object()) {
-      return InvalidArgument("config section of plugin '" + lp->info.id +
-                             "' must be a mapping (JSON object), got a " + cfg->second.type_name());
+  // ABI 1.1 fields, read only when the descriptor's size covers them (a 1.0 descriptor is
+  // 72 bytes: one instance, no init/deinit).
+  constexpr size_t kV11End = offsetof(hrc_plugin_descriptor, reserved) + sizeof(uint32_t);
+  const bool v11 = d->size >= kV11End;
+  const uint32_t max_instances = v11 ? std::max<uint32_t>(1, d->max_instances) : 1;
+  // The instances: every config section naming this library in instance_of (by id, in
+  // the config's order), or else one with the library's own id.
+  std::vector<std::pair<std::string, const nlohmann::json*>> instances;
+  for (const auto& [id, section] : options_.plugin_config) {
+    if (section.is_object() && section.contains("instance_of") &&
+        section["instance_of"] == lp->id) {
+      instances.emplace_back(id, &section);
     }
-    lp->config_json = cfg->second.dump();
-  } else {
-    lp->config_json = "{}";
   }
-  if (validate_only_) return Status::Ok();  // PluginHost::Validate: nothing is created
+  if (instances.empty()) {
+    auto cfg = options_.plugin_config.find(lp->id);
+    instances.emplace_back(lp->id, cfg == options_.plugin_config.end() ? nullptr : &cfg->second);
+  } else if (instances.size() > max_instances) {
+    std::string names;
+    for (const auto& [id, c] : instances) names += (names.empty() ? "" : ", ") + id;
+    return FailedPrecondition(
+        "plugin file " + f + " (" + lp->id + ", ABI " + std::to_string(d->abi_major) + "." +
+        std::to_string(d->abi_minor) + ") makes at most " + std::to_string(max_instances) +
+        " instance(s), but the cell configures " + std::to_string(instances.size()) + " (" + names +
+        "); remove some, or raise the library's max_instances (docs/plugins.md, " +
+        "\"Instances\")");
+  }
+  for (const auto& [id, c] : instances) {
+    for (const auto& other : plugins_) {
+      if (other->info.id == id) {
+        return FailedPrecondition("plugin instance id '" + id + "' (of " + lp->id + ", " + f +
+                                  ") is also the id of " + other->info.file +
+                                  "; give the instance another id in the cell's plugins:");
+      }
+    }
+    if (c != nullptr && !c->is_object()) {
+      return InvalidArgument("config section of plugin '" + id +
+                             "' must be a mapping (JSON object), got a " + c->type_name());
+    }
+  }
+  // init once per load, before any create (not for Validate: nothing is created).
+  if (!validate_only_) {
+    if (v11 && d->init != nullptr) {
+      hrc_status s = d->init(f.c_str());
+      if (s != HRC_OK) {
+        return FailedPrecondition("plugin file " + f + " (" + lp->id + "): init returned " +
+                                  StatusName(s) + "; it refuses to load");
+      }
+    }
+    lp->inited = true;
+    lp->deinit = v11 ? d->deinit : nullptr;
+  }
+  for (const auto& [id, c] : instances) {
+    auto p = std::make_unique<Loaded>();
+    p->impl = this;
+    p->index = plugins_.size();
+    p->lib = lib_index;
+    p->desc = d;
+    p->info = info;
+    p->info.id = id;
+    if (id != lp->id) p->info.instance_of = lp->id;
+    p->library_id = lp->id;
+    p->event_types.insert(ev->begin(), ev->end());
+    p->actions.insert(ac->begin(), ac->end());
+    p->is_world = p->info.kind == HRC_KIND_WORLD;
+    if (c != nullptr) {
+      nlohmann::json section = *c;
+      section.erase("instance_of");
+      p->config_json = section.dump();
+    } else {
+      p->config_json = "{}";
+    }
+    plugins_.push_back(std::move(p));
+    if (validate_only_) continue;  // PluginHost::Validate: nothing is created
+    HRC_RETURN_IF_ERROR(CreateInstance(lib_index, id));
+  }
+  return Status::Ok();
+}
+
+Status PluginHost::Impl::CreateInstance(size_t lib, const std::string& id) {
+  Loaded* lp = plugins_.back().get();
+  const Library& L = *libs_[lib];
+  const hrc_plugin_descriptor* d = L.desc;
+  const std::string& f = L.file;
+  lp->host_info.size = sizeof(hrc_host_info);
+  lp->host_info.instance_id = lp->info.id.c_str();
+  lp->host_info.library_id = lp->library_id.c_str();
+  lp->host_info.plugin_path = lp->info.file.c_str();
+  lp->host_info.host_abi_major = HRC_ABI_MAJOR;
+  lp->host_info.host_abi_minor = HRC_ABI_MINOR;
 
   lp->services.size = sizeof(hrc_host);
   lp->services.ctx = lp;
@@ -498,28 +620,40 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
   lp->services.is_cancelled = &SvcIsCancelled;
   lp->services.frame_get = &SvcFrameGet;
   lp->services.frame_release = &SvcFrameRelease;
+  lp->services.get_extension = &SvcGetExtension;
 
+  const std::string who =
+      id == L.id ? "plugin '" + id + "'" : "plugin instance '" + id + "' of '" + L.id + "'";
   const hrc_plugin* inst = d->create(&lp->services);
   if (inst == nullptr) {
-    return Internal("plugin '" + lp->info.id + "' (" + f +
-                    "): create() returned NULL; its log messages above say why");
+    return Internal(who + " (" + f + "): create() returned NULL; its log messages above say why");
   }
   lp->inst = inst;
   constexpr size_t kInstV10 = offsetof(hrc_plugin, world) + sizeof(void*);
   constexpr size_t kInstMin = offsetof(hrc_plugin, destroy) + sizeof(void*);
+  constexpr size_t kInstV11 = offsetof(hrc_plugin, get_extension) + sizeof(void*);
   if (inst->size < kInstMin || inst->start_action == nullptr || inst->destroy == nullptr) {
-    return InvalidArgument("plugin '" + lp->info.id + "' (" + f +
-                           "): instance lacks start_action or destroy");
+    return InvalidArgument(who + " (" + f + "): instance lacks start_action or destroy");
   }
   lp->start = inst->start_action;
   lp->cancel = inst->cancel;
   if (inst->size >= kInstV10) lp->world = inst->world;
+  // A 1.0 instance is 48 bytes: get_extension is not there to read.
+  if (inst->size >= kInstV11) lp->get_extension = inst->get_extension;
+  if (lp->get_extension != nullptr) {
+    const auto* clock =
+        static_cast<const hrc_plugin_clock*>(lp->get_extension(inst, HRC_EXT_CLOCK));
+    constexpr size_t kClockEnd = offsetof(hrc_plugin_clock, advanced) + sizeof(void*);
+    if (clock != nullptr && clock->size >= kClockEnd && clock->advanced != nullptr) {
+      lp->clock = clock;
+    }
+  }
   if (lp->is_world) {
     constexpr size_t kWorldV10 = offsetof(hrc_world, resume) + sizeof(void*);
     const hrc_world* w = lp->world;
     if (w == nullptr || w->size < kWorldV10 || !w->deliver || !w->next_time || !w->advance ||
         !w->resume) {
-      return InvalidArgument("plugin '" + lp->info.id + "' (" + f +
+      return InvalidArgument(who + " (" + f +
                              ") has kind " HRC_KIND_WORLD
                              " but its instance lacks the world hooks (deliver, next_time, "
                              "advance, resume)");
@@ -531,10 +665,11 @@ Status PluginHost::Impl::LoadFile(const std::filesystem::path& file) {
   for (const char* k : {"health", "hangs", "failures", "errors", "routes", "serves", "in_flight"}) {
     detail.erase(k);
   }
-  Emit(Notice{NoticeKind::kLoaded, lp->info.id, std::nullopt,
-              "loaded plugin " + lp->info.id + " " + lp->info.version + " (" + lp->info.kind +
-                  ") from " + f,
-              std::move(detail)});
+  Emit(
+      Notice{NoticeKind::kLoaded, lp->info.id, std::nullopt,
+             (id == L.id ? "loaded plugin " + id : "loaded plugin instance " + id + " of " + L.id) +
+                 " " + lp->info.version + " (" + lp->info.kind + ") from " + f,
+             std::move(detail)});
   return Status::Ok();
 }
 
@@ -622,7 +757,10 @@ void PluginHost::Impl::Shutdown() {
   std::vector<std::pair<size_t, RequestId>> to_cancel;
   {
     std::lock_guard<std::mutex> l(mu_);
-    if (stopping_ && workers_.empty() && !watchdog_.joinable() && plugins_.empty()) return;
+    if (stopping_ && workers_.empty() && !watchdog_.joinable() && plugins_.empty() &&
+        libs_.empty()) {
+      return;
+    }
     stopping_ = true;
     for (const Job& j : queue_) pending_.erase(j.id);
     queue_.clear();
@@ -648,10 +786,16 @@ void PluginHost::Impl::Shutdown() {
     if (p.inst != nullptr) p.inst->destroy(p.inst);
     p.inst = nullptr;
   }
-  for (auto it = plugins_.rbegin(); it != plugins_.rend(); ++it) {
-    if ((*it)->dl != nullptr) ::dlclose((*it)->dl);
-  }
   plugins_.clear();
+  // deinit after the last instance of a library is destroyed, then unload (ABI 1.1).
+  for (auto it = libs_.rbegin(); it != libs_.rend(); ++it) {
+    Library& L = **it;
+    if (L.inited && L.deinit != nullptr) L.deinit();
+    L.inited = false;
+    if (L.dl != nullptr) ::dlclose(L.dl);
+    L.dl = nullptr;
+  }
+  libs_.clear();
 }
 
 // --- Dispatch and the request table -----------------------------------------------------
@@ -950,7 +1094,11 @@ void PluginHost::Impl::WatchdogLoop() {
     const auto answer_timeout =
         options_.answer_timeout.count() > 0 ? options_.answer_timeout : options_.hang_timeout;
     for (auto& [id, q] : pending_) {
-      if (q.hang_reported || !q.accepted || now - *q.accepted < answer_timeout) continue;
+      // A request waiting on the world (hrc.streaming/1) is not late: the core is not
+      // waiting for it. Its clock restarts when its wait is over (AdvanceClock).
+      if (q.hang_reported || q.waiting || !q.accepted || now - *q.accepted < answer_timeout) {
+        continue;
+      }
       q.hang_reported = true;
       count_hang(q.plugin, id, true, q.action);
     }
@@ -1152,6 +1300,117 @@ void PluginHost::Impl::SvcFrameRelease(void* ctx, uint64_t frame_id) {
   (void)frame_id;
 }
 
+const void* PluginHost::Impl::SvcGetExtension(void* ctx, const char* id) {
+  auto* p = static_cast<Loaded*>(ctx);
+  if (id == nullptr) return nullptr;
+  const std::string_view e(id);
+  if (e == HRC_EXT_HOST_INFO) return &p->host_info;
+  if (e == HRC_EXT_STREAMING) {
+    static const hrc_host_streaming kStreaming = {sizeof(hrc_host_streaming), &SvcWait};
+    return &kStreaming;
+  }
+  return nullptr;  // unknown id or revision
+}
+
+hrc_status PluginHost::Impl::SvcWait(void* ctx, hrc_request_id cid, hrc_vtime until) {
+  auto* p = static_cast<Loaded*>(ctx);
+  Impl* self = p->impl;
+  if (self->closed_) return HRC_E_UNAVAILABLE;
+  // Without hrc.clock/1 nobody could tell the plugin that its wait is over; a world's
+  // requests never hold virtual time anyway.
+  if (p->is_world || p->clock == nullptr) return HRC_E_UNSUPPORTED;
+  const RequestId id = RequestId::FromC(cid);
+  const VTime now = self->sink_->NowVtime();
+  std::lock_guard<std::mutex> l(self->mu_);
+  auto it = self->pending_.find(id);
+  if (it == self->pending_.end()) return HRC_E_NOT_FOUND;
+  if (it->second.plugin != p->index) return HRC_E_PERMISSION;
+  if (until != kNoTime && until <= now) return HRC_E_INVALID_ARGUMENT;
+  it->second.waiting = true;
+  it->second.wait_until = until;
+  return HRC_OK;
+}
+
+const void* PluginHost::Impl::PluginExtension(const std::string& plugin, const char* ext) const {
+  for (const auto& p : plugins_) {
+    if (p->info.id != plugin) continue;
+    if (p->inst == nullptr || p->get_extension == nullptr || ext == nullptr) return nullptr;
+    return p->get_extension(p->inst, ext);
+  }
+  return nullptr;
+}
+
+std::vector<RequestId> PluginHost::Impl::Waiting() const {
+  std::lock_guard<std::mutex> l(mu_);
+  std::vector<RequestId> out;
+  for (const auto& [id, q] : pending_) {
+    if (q.waiting) out.push_back(id);
+  }
+  return out;  // pending_ is ordered: sorted
+}
+
+VTime PluginHost::Impl::NextWake() const {
+  std::lock_guard<std::mutex> l(mu_);
+  VTime best = kNoTime;
+  for (const auto& [id, q] : pending_) {
+    if (q.waiting) best = std::min(best, q.wait_until);
+  }
+  return best;
+}
+
+size_t PluginHost::Impl::AdvanceClock(VTime t) {
+  std::vector<std::pair<RequestId, VTime>> expired;
+  std::set<size_t> due;  // instance indices: load order
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    const auto now = std::chrono::steady_clock::now();
+    for (auto& [id, q] : pending_) {
+      if (!q.waiting) continue;
+      if (q.deadline != kNoTime && q.deadline <= t) {
+        expired.emplace_back(id, q.deadline);
+        continue;
+      }
+      if (q.wait_until != kNoTime && q.wait_until > t) continue;
+      q.waiting = false;  // in flight again: the core waits for its answer or next wait
+      q.wait_until = kNoTime;
+      q.accepted = now;
+      due.insert(q.plugin);
+    }
+  }
+  // A waiting request past its virtual deadline: the model times it out by its own timer
+  // (the core fires it at this advance); the host ends it here so the plugin is told.
+  for (const auto& [id, deadline] : expired) {
+    Completion c;
+    const Loaded* p = nullptr;
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      auto it = pending_.find(id);
+      if (it == pending_.end()) continue;
+      p = plugins_[it->second.plugin].get();
+      c.action = it->second.action;
+      ExpireLocked(id);
+    }
+    c.request = id;
+    c.source = p->info.id;
+    c.outcome = Outcome::kTimeout;
+    c.result = {{"error", "request " + id.ToString() + " missed its virtual deadline " +
+                              std::to_string(deadline) + " ns while waiting on the world"}};
+    c.vtime = deadline;
+    c.by_host = true;
+    c.deadline_expired = true;
+    if (p->cancel) p->cancel(p->inst, id.ToC());
+    sink_->OnCompletion(std::move(c));
+  }
+  size_t called = 0;
+  for (size_t i : due) {
+    const Loaded& p = *plugins_[i];
+    if (p.clock == nullptr || p.inst == nullptr) continue;
+    p.clock->advanced(p.inst, t);
+    ++called;
+  }
+  return called;
+}
+
 // --- PluginHost -------------------------------------------------------------------------
 
 Result<std::unique_ptr<PluginHost>> PluginHost::Create(HostOptions options, HostSink* sink) {
@@ -1193,6 +1452,12 @@ Result<std::string> PluginHost::Route(const std::string& action) const {
 }
 std::vector<PluginInfo> PluginHost::List() const { return impl_->List(); }
 std::vector<std::string> PluginHost::Worlds() const { return impl_->Worlds(); }
+const void* PluginHost::PluginExtension(const std::string& plugin, const char* ext) const {
+  return impl_->PluginExtension(plugin, ext);
+}
+std::vector<RequestId> PluginHost::Waiting() const { return impl_->Waiting(); }
+VTime PluginHost::NextWake() const { return impl_->NextWake(); }
+size_t PluginHost::AdvanceClock(VTime t) { return impl_->AdvanceClock(t); }
 
 Status PluginHost::Deliver(const std::string& world, const nlohmann::json& record) {
   auto w = impl_->World(world);

@@ -70,6 +70,11 @@ struct Completion {
   nlohmann::json result = nlohmann::json::object();
   VTime vtime = 0;
   bool by_host = false;
+  // A request waiting on the world (hrc.streaming/1) whose virtual deadline passed while it
+  // waited: the host ended it (and called the plugin's cancel) in AdvanceClock. The core's
+  // own deadline timer already times it out in the model, so this is no input; it only
+  // clears the core's in-flight bookkeeping (docs/plugins.md, "Streaming actions").
+  bool deadline_expired = false;
 };
 
 // Something the host did that belongs in the log as a record but is not an input.
@@ -117,6 +122,10 @@ struct HostOptions {
   // Additional single files to load. Default: none.
   std::vector<std::filesystem::path> plugin_files;
   // Plugin id → its config section (a JSON object). Default: {} for each.
+  // A section with "instance_of": LIB (a string) is an instance of library LIB (ABI 1.1,
+  // docs/plugins.md "Instances"): its key is the instance's id, and LIB then gets exactly
+  // the instances naming it instead of one with its own id. "instance_of" is removed from
+  // the section the instance sees.
   std::map<std::string, nlohmann::json> plugin_config;
   // Action name, or prefix ending in '.' or '*' ("perception.", "perception.*"), →
   // plugin id (the cell's `actions:`). The longest match wins. An action no route names goes to the
@@ -152,6 +161,9 @@ struct PluginInfo {
   std::string sha256;  // hex of the file's bytes
   uint32_t abi_major = 0;
   uint32_t abi_minor = 0;
+  // The library's descriptor id when this is one of its configured instances (`id` is the
+  // instance's id); "" for a library's single instance.
+  std::string instance_of;
   std::vector<std::string> actions;
   std::vector<std::string> event_types;
   std::string description;
@@ -192,8 +204,10 @@ Result<std::string> FileSha256(const std::filesystem::path& file);
 class PluginHost {
  public:
   // Loads every plugin (dlopen RTLD_NOW|RTLD_LOCAL), checks each file's mode, the
-  // descriptor's ABI major and kind, duplicate ids, and the routes; creates one instance
-  // of each and starts the workers and the watchdog. Any refusal fails the whole call
+  // descriptor's ABI major and kind, duplicate ids, and the routes; calls each library's
+  // init (ABI 1.1), creates its instances — one, or one per config section naming it in
+  // `instance_of` — and starts the workers and the watchdog. The destructor destroys every
+  // instance, then calls each library's deinit, then dlcloses. Any refusal fails the whole call
   // with a message naming the file and how to fix it. `*sink` must outlive the host.
   // [core-thread]
   static Result<std::unique_ptr<PluginHost>> Create(HostOptions options, HostSink* sink);
@@ -241,6 +255,23 @@ class PluginHost {
   // Start calls queued or running on workers (world starts are synchronous). The core
   // is quiescent only when this is 0. [thread-safe]
   size_t starts_in_flight() const;
+
+  // ABI 1.1 extensions and streaming (docs/plugins.md, "ABI 1.1", "Streaming actions").
+  // The extension `ext` that instance `plugin` offers (hrc_plugin.get_extension), or
+  // nullptr: unknown id, unknown instance, or a 1.0 instance. [thread-safe]
+  const void* PluginExtension(const std::string& plugin, const char* ext) const;
+  // Requests now waiting on the world (hrc.streaming/1 wait), sorted. The core does not
+  // wait for them when settling. [thread-safe]
+  std::vector<RequestId> Waiting() const;
+  // The earliest `until` among waiting requests, or kNoTime: a time virtual time must
+  // stop at. [thread-safe]
+  VTime NextWake() const;
+  // Virtual time is now `t` (after the worlds' advance): ends each waiting request whose
+  // deadline is <= t (a Completion with deadline_expired, the plugin's cancel), makes
+  // every other waiting request whose wait is over (until <= t, or until = none) in flight
+  // again, then calls hrc.clock/1 advanced(t) once on each instance that had one, in load
+  // order. Returns how many instances it called. [core-thread]
+  size_t AdvanceClock(VTime t);
 
   // Which plugin id an action routes to, or kNotFound. [thread-safe]
   Result<std::string> Route(const std::string& action) const;

@@ -2,7 +2,9 @@
 // (daemon/host/testdata/), copied into a private temp directory with the mode each test
 // needs: loading, refusals (ABI major, writable files), routing, failures made from
 // exceptions / deadlines / hangs / malformed results, authority checks (declared event
-// types, own request ids), discarded late results, and the world pass-through.
+// types, own request ids), discarded late results, and the world pass-through. ABI 1.1
+// (docs/plugins.md, "ABI 1.1"): a 1.0 binary still loads and runs, extensions by id,
+// instances of one library, init/deinit order, and streaming waits (hrc.streaming/1).
 #include "daemon/host/plugin_host.h"
 
 #include <gtest/gtest.h>
@@ -14,8 +16,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <mutex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -205,7 +209,9 @@ TEST(PluginHost, RefusesAnotherAbiMajorNamingFileAndBothVersions) {
   EXPECT_EQ(host.status().code(), Code::kFailedPrecondition);
   EXPECT_NE(m.find(fs::absolute(file).string()), std::string::npos) << m;
   EXPECT_NE(m.find("ABI 2.3"), std::string::npos) << m;
-  EXPECT_NE(m.find("ABI 1.0"), std::string::npos) << m;
+  EXPECT_NE(m.find("ABI " + std::to_string(HRC_ABI_MAJOR) + "." + std::to_string(HRC_ABI_MINOR)),
+            std::string::npos)
+      << m;
 }
 
 TEST(PluginHost, RefusesFilesWritableByOthersOrGroup) {
@@ -543,6 +549,222 @@ TEST(PluginHost, WorldHooksPassThroughOnTheCallingThread) {
   EXPECT_EQ(s->result["delivered"], 1);
   EXPECT_EQ(s->result["resumed_last"], 100);
   EXPECT_EQ(s->result["resumed_events"], 3);
+}
+
+// ABI 1.1 keeps 1.0 binaries: a plugin whose structs have the frozen 1.0 sizes (48-byte
+// instance, 72-byte descriptor, each followed by a poison pointer where 1.1 appended
+// fields) loads, reports ABI 1.0, runs an action, and is never asked for an extension.
+TEST(PluginHost, Abi10BinaryLoadsAndRunsUnderAbi11) {
+  TempDir dir;
+  dir.Copy(HRC_TP_ABI10, "v10.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  auto list = (*host)->List();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0].id, "test.v10");
+  EXPECT_EQ(list[0].abi_major, 1u);
+  EXPECT_EQ(list[0].abi_minor, 0u);
+  EXPECT_EQ(list[0].ToJson()["abi"], "1.0");
+  sink.now = 77;
+  ASSERT_TRUE((*host)->Dispatch(Req(1, "v10.echo", {{"k", "v"}})).ok());
+  auto c = sink.CompletionFor({1, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kOk);
+  EXPECT_EQ(c->result, (nlohmann::json{{"k", "v"}}));
+  EXPECT_EQ(c->vtime, 77);
+  // The host hands it a 1.1 hrc_host (a 1.0 reader reads only its first 80 bytes).
+  ASSERT_TRUE((*host)->Dispatch(Req(2, "v10.size")).ok());
+  auto s = sink.CompletionFor({2, 0});
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->result["host_size"], sizeof(hrc_host));
+  // Its instance ends before get_extension: the host must not read the poison there.
+  EXPECT_EQ((*host)->PluginExtension("test.v10", HRC_EXT_CLOCK), nullptr);
+}
+
+// A 1.0 descriptor makes one instance (its max_instances is not there to read: the poison
+// after it says 7).
+TEST(PluginHost, Abi10LibraryRefusesTwoInstances) {
+  TempDir dir;
+  dir.Copy(HRC_TP_ABI10, "v10.so", 0755);
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.plugin_config["v.one"] = {{"instance_of", "test.v10"}};
+  o.plugin_config["v.two"] = {{"instance_of", "test.v10"}};
+  auto host = PluginHost::Create(o, &sink);
+  ASSERT_FALSE(host.ok());
+  const std::string m = host.status().message();
+  EXPECT_NE(m.find("at most 1 instance"), std::string::npos) << m;
+  EXPECT_NE(m.find("v.one, v.two"), std::string::npos) << m;
+  // One renamed instance of a 1.0 library is fine.
+  o.plugin_config.erase("v.two");
+  auto one = PluginHost::Create(o, &sink);
+  ASSERT_TRUE(one.ok()) << one.status().ToString();
+  ASSERT_EQ((*one)->List().size(), 1u);
+  EXPECT_EQ((*one)->List()[0].id, "v.one");
+  EXPECT_EQ((*one)->List()[0].instance_of, "test.v10");
+}
+
+// Extensions are found by id with a revision; an unknown id (or revision) is NULL, on both
+// sides.
+TEST(PluginHost, ExtensionsByIdAndNullForUnknown) {
+  TempDir dir;
+  dir.Copy(HRC_TP_EXT, "ext.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  ASSERT_EQ((*host)->List()[0].abi_minor, 1u);
+  struct Hello {
+    size_t size;
+    uint32_t magic;
+  };
+  const auto* hello =
+      static_cast<const Hello*>((*host)->PluginExtension("test.ext", "test.ext-hello/1"));
+  ASSERT_NE(hello, nullptr);
+  EXPECT_EQ(hello->magic, 0x1234u);
+  EXPECT_EQ((*host)->PluginExtension("test.ext", "test.ext-hello/2"), nullptr);
+  EXPECT_EQ((*host)->PluginExtension("test.ext", "no.such/1"), nullptr);
+  EXPECT_NE((*host)->PluginExtension("test.ext", HRC_EXT_CLOCK), nullptr);  // from the SDK
+  EXPECT_EQ((*host)->PluginExtension("no.such.plugin", HRC_EXT_CLOCK), nullptr);
+  // The plugin asks the host.
+  ASSERT_TRUE((*host)->Dispatch(Req(1, "ext.host_ext")).ok());
+  auto c = sink.CompletionFor({1, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->result,
+            (nlohmann::json{
+                {"info", true}, {"streaming", true}, {"unknown", false}, {"streaming_2", false}}));
+}
+
+// Two instances of one library with their own ids and config sections answer their own
+// actions; init runs once before the first create, deinit once after the last destroy.
+TEST(PluginHost, TwoInstancesOfOneLibraryAndInitDeinitOrder) {
+  TempDir dir;
+  fs::path so = dir.Copy(HRC_TP_EXT, "ext.so", 0755);
+  const fs::path trace = dir.path() / "trace.txt";
+  ::setenv("HRC_TEST_EXT_TRACE", trace.c_str(), 1);
+  {
+    RecordingSink sink;
+    HostOptions o = Opts(dir);
+    o.plugin_config["camera.left"] = {{"instance_of", "test.ext"}, {"side", "left"}};
+    o.plugin_config["camera.right"] = {{"instance_of", "test.ext"}, {"side", "right"}};
+    o.routes["ext.who"] = "camera.right";
+    o.routes["ext."] = "camera.left";
+    o.routes["perception."] = "camera.left";
+    auto host = PluginHost::Create(o, &sink);
+    ASSERT_TRUE(host.ok()) << host.status().ToString();
+    auto list = (*host)->List();
+    ASSERT_EQ(list.size(), 2u);
+    EXPECT_EQ(list[0].id, "camera.left");
+    EXPECT_EQ(list[1].id, "camera.right");
+    EXPECT_EQ(list[0].instance_of, "test.ext");
+    EXPECT_EQ(list[1].ToJson()["instance_of"], "test.ext");
+    EXPECT_EQ(list[0].sha256, list[1].sha256);
+    ASSERT_TRUE((*host)->Dispatch(Req(1, "ext.who")).ok());
+    auto c = sink.CompletionFor({1, 0});
+    ASSERT_TRUE(c);
+    EXPECT_EQ(c->source, "camera.right");
+    EXPECT_EQ(c->result["instance"], "camera.right");
+    EXPECT_EQ(c->result["library"], "test.ext");
+    EXPECT_EQ(c->result["config"], (nlohmann::json{{"side", "right"}}));  // instance_of removed
+    // The other instance, by another route, answers with its own section.
+    auto* h = host->get();
+    ASSERT_TRUE(h->Route("ext.host_ext").ok());
+    EXPECT_EQ(*h->Route("ext.host_ext"), "camera.left");
+  }
+  ::unsetenv("HRC_TEST_EXT_TRACE");
+  std::ifstream in(trace);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), "init " + fs::absolute(so).string() +
+                          "\ncreate camera.left\ncreate camera.right\ndestroy camera.right\n"
+                          "destroy camera.left\ndeinit\n");
+}
+
+TEST(PluginHost, InstanceOfAnUnknownLibraryOrTooManyIsRefused) {
+  TempDir dir;
+  dir.Copy(HRC_TP_EXT, "ext.so", 0755);
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.plugin_config["cam"] = {{"instance_of", "test.nope"}};
+  auto h = PluginHost::Create(o, &sink);
+  ASSERT_FALSE(h.ok());
+  EXPECT_NE(h.status().message().find("config section of plugin 'cam': instance_of \"test.nope\""),
+            std::string::npos)
+      << h.status().ToString();
+  o.plugin_config.clear();
+  for (int i = 0; i < 5; ++i)
+    o.plugin_config["c" + std::to_string(i)] = {{"instance_of", "test.ext"}};
+  auto v = PluginHost::Validate(o);
+  ASSERT_FALSE(v.ok());
+  EXPECT_NE(v.status().message().find("at most 4 instance"), std::string::npos)
+      << v.status().ToString();
+}
+
+// hrc.streaming/1: a request that waits on the world is not waited for; each advance
+// calls the plugin's hrc.clock/1 once and the request is in flight again until it waits
+// again or completes. A wait until T is a wake time. A waiting request past its deadline
+// is ended at the advance (deadline_expired) and the plugin cancelled.
+TEST(PluginHost, StreamingWaitAdvanceAndDeadline) {
+  TempDir dir;
+  dir.Copy(HRC_TP_EXT, "ext.so", 0755);
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.plugin_config["test.ext"] = {{"period_ns", 50}};  // frames at multiples of 50
+  auto host = PluginHost::Create(o, &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  PluginHost& h = **host;
+  ASSERT_TRUE(h.Dispatch(Req(1, "perception.watch_ticks", {{"ticks", 3}})).ok());
+  ASSERT_TRUE(Eventually([&] { return h.Waiting() == std::vector<RequestId>{{1, 0}}; }));
+  EXPECT_EQ(h.NextWake(), kNoTime);  // waits on the world, not on a time
+  ASSERT_TRUE(h.Dispatch(Req(2, "perception.wait_until", {{"until", 250}})).ok());
+  ASSERT_TRUE(
+      h.Dispatch(Req(3, "perception.watch_ticks", {{"ticks", 100}}, /*deadline=*/150)).ok());
+  ASSERT_TRUE(Eventually([&] { return h.Waiting().size() == 3; }));
+  EXPECT_EQ(h.NextWake(), 250);
+
+  sink.now = 100;
+  EXPECT_EQ(h.AdvanceClock(100), 1u);  // one instance called
+  // watch_ticks waited again (2 left); wait_until 250 is still waiting, untouched.
+  EXPECT_EQ(h.Waiting().size(), 3u);
+  EXPECT_EQ(sink.CompletionCount({1, 0}), 0u);
+
+  sink.now = 200;
+  EXPECT_EQ(h.AdvanceClock(200), 1u);
+  auto late = sink.CompletionFor({3, 0});
+  ASSERT_TRUE(late);  // deadline 150 passed while it waited
+  EXPECT_EQ(late->outcome, Outcome::kTimeout);
+  EXPECT_TRUE(late->deadline_expired);
+  EXPECT_EQ(late->vtime, 150);
+  EXPECT_EQ(h.Waiting(), (std::vector<RequestId>{{1, 0}, {2, 0}}));
+
+  sink.now = 250;
+  EXPECT_EQ(h.AdvanceClock(250), 1u);
+  auto done = sink.CompletionFor({1, 0});
+  ASSERT_TRUE(done);
+  EXPECT_EQ(done->result, (nlohmann::json{{"ticks", 3}, {"at", 250}}));
+  auto until = sink.CompletionFor({2, 0});
+  ASSERT_TRUE(until);
+  EXPECT_EQ(until->result["at"], 250);
+  EXPECT_TRUE(h.Waiting().empty());
+  EXPECT_EQ(h.pending(), 0u);
+  EXPECT_EQ(h.AdvanceClock(300), 0u);  // nobody waits: nobody is called
+}
+
+TEST(PluginHost, StreamingWaitRefusals) {
+  TempDir dir;
+  dir.Copy(HRC_TP_EXT, "ext.so", 0755);
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  sink.now = 500;
+  // until not later than now: HRC_E_INVALID_ARGUMENT, which the test plugin turns into a
+  // failure naming the code.
+  ASSERT_TRUE((*host)->Dispatch(Req(1, "perception.wait_until", {{"until", 500}})).ok());
+  auto c = sink.CompletionFor({1, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->outcome, Outcome::kFailure);
+  EXPECT_EQ(c->result["error"], "wait returned " + std::to_string(HRC_E_INVALID_ARGUMENT));
+  EXPECT_TRUE((*host)->Waiting().empty());
 }
 
 }  // namespace

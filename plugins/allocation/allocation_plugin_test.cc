@@ -56,8 +56,8 @@ TEST(AllocationPlugin, LoadsAndAnswersLikeTheLibrary) {
   EXPECT_EQ(d->actions[2], nullptr);
 
   Captured cap;
-  hrc_host host{sizeof(hrc_host), &cap, Propose,     Complete, Log,
-                Config,           Now,  IsCancelled, FrameGet, FrameRelease};
+  hrc_host host{sizeof(hrc_host), &cap,     Propose,      Complete, Log, Config, Now,
+                IsCancelled,      FrameGet, FrameRelease, nullptr};
   const hrc_plugin* p = d->create(&host);
   ASSERT_NE(p, nullptr);
   Instance inst = testing::TwoAgents(
@@ -103,8 +103,8 @@ TEST(AllocationPlugin, ShortArgsWithTheCellFromItsConfigSection) {
   const hrc_plugin_descriptor* d = Descriptor(&h);
   ASSERT_NE(d, nullptr) << dlerror();
   Captured cap;
-  hrc_host host{sizeof(hrc_host), &cap, Propose,     Complete, Log,
-                Config,           Now,  IsCancelled, FrameGet, FrameRelease};
+  hrc_host host{sizeof(hrc_host), &cap,     Propose,      Complete, Log, Config, Now,
+                IsCancelled,      FrameGet, FrameRelease, nullptr};
   // As the daemon passes it: config_dir relative to cell_dir.
   g_config = nlohmann::json({{"cell_dir", testing::ConfigDir() + "/cells"},
                              {"config_dir", ".."},
@@ -169,8 +169,8 @@ TEST(AllocationPlugin, BadConfigSectionFailsCreationNamingTheField) {
   const hrc_plugin_descriptor* d = Descriptor(&h);
   ASSERT_NE(d, nullptr) << dlerror();
   Captured cap;
-  hrc_host host{sizeof(hrc_host), &cap, Propose,     Complete, Log,
-                Config,           Now,  IsCancelled, FrameGet, FrameRelease};
+  hrc_host host{sizeof(hrc_host), &cap,     Propose,      Complete, Log, Config, Now,
+                IsCancelled,      FrameGet, FrameRelease, nullptr};
   g_log.clear();
   g_config = nlohmann::json(
                  {{"config_dir", testing::ConfigDir()}, {"cell", "crusher"}, {"policy", "gredy"}})

@@ -30,6 +30,13 @@
  *                  its own threads and from inside any callback the host made into it.
  *                  The host never blocks it on another plugin call.
  *
+ * ABI 1.1 (docs/plugins.md, "ABI 1.1"): CLAP-style extensions. Each side may offer
+ * more by a string id with a revision ("hrc.streaming/1"): hrc_host.get_extension and
+ * hrc_plugin.get_extension return a pointer to the extension's struct, or NULL when the
+ * id (or that revision) is unknown. A new revision is a new id; an extension struct only
+ * grows at its end, like every struct here. Appended fields of 1.1 are read only when the
+ * writer's `size` covers them: a 1.0 plugin's hrc_plugin is 48 bytes and its descriptor 72.
+ *
  * Compiles as C11 and as C++17/C++20 (tested: daemon/host/abi_headers_*).
  */
 #ifndef HRC_PLUGIN_H_
@@ -43,7 +50,7 @@ extern "C" {
 #endif
 
 #define HRC_ABI_MAJOR 1
-#define HRC_ABI_MINOR 0
+#define HRC_ABI_MINOR 1
 
 /* Kind strings: "<family>/<major of that family's contract>". */
 #define HRC_KIND_PERCEPTION "hrc.perception/1"
@@ -155,6 +162,12 @@ typedef struct hrc_host {
   hrc_status (*frame_get)(void* ctx, uint64_t frame_id, hrc_frame* out);
   /* [any-thread] RESERVED. Release a frame obtained by frame_get. */
   void (*frame_release)(void* ctx, uint64_t frame_id);
+
+  /* --- ABI 1.1 (present when size > 80) --- */
+  /* [any-thread] The host's extension `id` (NUL-terminated, "name/revision"), or NULL if
+   * this host does not offer it. The pointer stays valid until destroy() returns. Pass
+   * `ctx` to the extension's functions. Known: HRC_EXT_HOST_INFO, HRC_EXT_STREAMING. */
+  const void* (*get_extension)(void* ctx, const char* id);
 } hrc_host;
 
 typedef struct hrc_plugin hrc_plugin;
@@ -210,7 +223,54 @@ struct hrc_plugin {
 
   /* Kind "hrc.world/1" only, else NULL. Owned by the plugin, valid until destroy. */
   const hrc_world* world;
+
+  /* --- ABI 1.1 (present when size > 48) --- */
+  /* [thread-safe] The plugin's extension `id` ("name/revision"), or NULL if it offers no
+   * such extension. May be NULL itself (offers none). The pointer stays valid until
+   * destroy. Known: HRC_EXT_CLOCK. */
+  const void* (*get_extension)(const hrc_plugin* self, const char* id);
 };
+
+/* ---- Extensions (ABI 1.1) ------------------------------------------------------------ */
+
+/* Host side. Who this instance is: a library may be created more than once (two cameras,
+ * see hrc_plugin_descriptor.max_instances), each instance with its own id and config
+ * section. The strings are NUL-terminated, owned by the host, valid until destroy(). */
+#define HRC_EXT_HOST_INFO "hrc.host-info/1"
+typedef struct hrc_host_info {
+  size_t size;
+  const char* instance_id; /* "camera.left"; the descriptor's id for a single instance */
+  const char* library_id;  /* the descriptor's id: "sim.camera" */
+  const char* plugin_path; /* the library file as loaded (absolute) */
+  uint32_t host_abi_major; /* the ABI the host speaks: HRC_ABI_MAJOR.HRC_ABI_MINOR */
+  uint32_t host_abi_minor;
+} hrc_host_info;
+
+/* Host side. Streaming actions in virtual time (docs/plugins.md, "Streaming actions"). In
+ * a cell with a world the core advances virtual time only when no request is in flight.
+ * wait() declares that request `id` (pending, this instance's) now waits on the world:
+ * for the next advance of virtual time (`until` = HRC_VTIME_NONE) or until virtual time
+ * reaches `until` (> now). The core no longer waits for it when settling. When time
+ * advances to t (after the worlds' advance(t)) the host calls this instance's
+ * hrc_plugin_clock.advanced(t) once, and every request whose wait is over counts as in
+ * flight again until the plugin completes it or calls wait() again. [any-thread].
+ * Returns HRC_OK; HRC_E_NOT_FOUND (not pending), HRC_E_PERMISSION (another instance's),
+ * HRC_E_INVALID_ARGUMENT (`until` not later than now), HRC_E_UNSUPPORTED (the instance
+ * offers no HRC_EXT_CLOCK, or is a world). */
+#define HRC_EXT_STREAMING "hrc.streaming/1"
+typedef struct hrc_host_streaming {
+  size_t size;
+  hrc_status (*wait)(void* ctx, hrc_request_id id, hrc_vtime until);
+} hrc_host_streaming;
+
+/* Plugin side. [core-thread] Virtual time is now `t`: called once per advance, after the
+ * worlds' advance(t), for an instance with a request whose wait is over. Complete each
+ * such request or wait() on it again, here or from the plugin's own thread. */
+#define HRC_EXT_CLOCK "hrc.clock/1"
+typedef struct hrc_plugin_clock {
+  size_t size;
+  void (*advanced)(const hrc_plugin* self, hrc_vtime t);
+} hrc_plugin_clock;
 
 /* What hrc_plugin_entry returns: static data, valid while the library is loaded. */
 typedef struct hrc_plugin_descriptor {
@@ -226,8 +286,22 @@ typedef struct hrc_plugin_descriptor {
   const char* description;        /* one line for `hrcctl plugins`; may be NULL */
 
   /* [core-thread] Create an instance. `host` outlives it. Returns NULL on failure,
-   * after logging the reason through host->log. Called once per load. */
+   * after logging the reason through host->log. Called once per load, or (ABI 1.1) once
+   * per configured instance, up to max_instances times. */
   const hrc_plugin* (*create)(const hrc_host* host);
+
+  /* --- ABI 1.1 (present when size > 72; a 1.0 descriptor keeps one instance) --- */
+  /* [core-thread] Called once per load, before the first create, with the library's path;
+   * a status other than HRC_OK refuses the load (there is no host to log through yet: the
+   * host names the file and the status). May be NULL. */
+  hrc_status (*init)(const char* plugin_path);
+  /* [core-thread] Called once, after the last instance's destroy (only if init succeeded
+   * or is NULL). May be NULL. */
+  void (*deinit)(void);
+  /* How many instances create() may make (the cell's `instance_of:` sections, see
+   * docs/plugins.md, "Instances"). 0 or 1: one. */
+  uint32_t max_instances;
+  uint32_t reserved; /* 0 */
 } hrc_plugin_descriptor;
 
 /* The only exported symbol of a plugin library. [core-thread]; may be called more than

@@ -20,11 +20,20 @@
 //   HRC_PLUGIN(Echo, "example.echo", "0.1.0", HRC_KIND_SPEECH, nullptr, kEchoActions,
 //              "answers every request with its arguments")
 //
+// ABI 1.1 (docs/plugins.md, "ABI 1.1"): override Extension(id) to offer extensions (the
+// SDK itself offers HRC_EXT_CLOCK, calling Advanced); ask the host for one with
+// host().Extension<T>(id) (nullptr when it has none) or the helpers Info() and Wait().
+// Optional per-library hooks and instance count, found on the class when declared:
+//   static hrc_status Init(const char* plugin_path);   // once per load, before any create
+//   static void Deinit();                              // once, after the last destroy
+//   static constexpr uint32_t kMaxInstances = 4;       // default 1
+//
 // Build it with hrc_add_plugin() (the CMake package), which applies the version script
 // that exports only hrc_plugin_entry. Rules and walkthrough: docs/plugins.md.
 // C++17, std only.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -32,6 +41,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include "hrc/plugin.h"
 
@@ -69,6 +79,28 @@ class Host {
   hrc_vtime Now() const { return h_->now_vtime(h_->ctx); }
   bool IsCancelled(hrc_request_id id) const { return h_->is_cancelled(h_->ctx, id) != 0; }
   const hrc_host* raw() const { return h_; }
+
+  // ABI 1.1: the host's extension `id` ("name/revision") as a T, or nullptr when the host
+  // does not offer it (or is a 1.0 host, whose hrc_host ends before get_extension).
+  const void* RawExtension(const char* id) const {
+    constexpr size_t kEnd = offsetof(hrc_host, get_extension) + sizeof(void*);
+    if (h_->size < kEnd || h_->get_extension == nullptr) return nullptr;
+    return h_->get_extension(h_->ctx, id);
+  }
+  template <typename T>
+  const T* Extension(const char* id) const {
+    const T* e = static_cast<const T*>(RawExtension(id));
+    return e != nullptr && e->size >= sizeof(size_t) ? e : nullptr;
+  }
+  // HRC_EXT_HOST_INFO, or nullptr.
+  const hrc_host_info* Info() const { return Extension<hrc_host_info>(HRC_EXT_HOST_INFO); }
+  // HRC_EXT_STREAMING's wait (hrc/plugin.h); HRC_E_UNSUPPORTED when the host lacks it.
+  hrc_status Wait(hrc_request_id id, hrc_vtime until = HRC_VTIME_NONE) const {
+    const auto* s = Extension<hrc_host_streaming>(HRC_EXT_STREAMING);
+    constexpr size_t kEnd = offsetof(hrc_host_streaming, wait) + sizeof(void*);
+    if (s == nullptr || s->size < kEnd || s->wait == nullptr) return HRC_E_UNSUPPORTED;
+    return s->wait(h_->ctx, id, until);
+  }
 
   // `s` as a JSON string literal, quotes included (UTF-8 passes through; control
   // characters, '"' and '\\' are escaped).
@@ -146,6 +178,16 @@ class Plugin {
     (void)own_events_json;
   }
 
+  // ABI 1.1. [thread-safe] An extension this plugin offers by id, or nullptr (the
+  // default). The pointer must stay valid until the instance is destroyed.
+  virtual const void* Extension(std::string_view id) {
+    (void)id;
+    return nullptr;
+  }
+  // HRC_EXT_CLOCK: [core-thread] virtual time is now `t` and a request this instance
+  // waits on (host().Wait) is due: complete it or wait again. Default: nothing.
+  virtual void Advanced(hrc_vtime t) { (void)t; }
+
   const Host& host() const { return host_; }
 
  private:
@@ -173,6 +215,7 @@ template <typename T>
 struct Instance {
   hrc_plugin c;
   hrc_world world;
+  hrc_plugin_clock clock;
   T* object;
 };
 
@@ -264,6 +307,77 @@ void Resume(const hrc_plugin* p, hrc_vtime last, const char* json, size_t len) {
 }
 
 template <typename T>
+void Advanced(const hrc_plugin* p, hrc_vtime t) {
+  try {
+    Self<T>(p)->Advanced(t);
+  } catch (...) {
+    LogException(Self<T>(p), "Advanced");
+  }
+}
+
+template <typename T>
+const void* GetExtension(const hrc_plugin* p, const char* id) {
+  if (id == nullptr) return nullptr;
+  auto* inst = static_cast<Instance<T>*>(p->plugin_data);
+  try {
+    if (const void* e = inst->object->Extension(std::string_view(id))) return e;
+  } catch (...) {
+    LogException(inst->object, "Extension");
+    return nullptr;
+  }
+  if (std::string_view(id) == HRC_EXT_CLOCK) return &inst->clock;
+  return nullptr;
+}
+
+// The optional static hooks of a plugin class (see the top of this file).
+template <typename T, typename = void>
+struct HasInit : std::false_type {};
+template <typename T>
+struct HasInit<T, std::void_t<decltype(T::Init(static_cast<const char*>(nullptr)))>>
+    : std::true_type {};
+template <typename T, typename = void>
+struct HasDeinit : std::false_type {};
+template <typename T>
+struct HasDeinit<T, std::void_t<decltype(T::Deinit())>> : std::true_type {};
+template <typename T, typename = void>
+struct MaxInstances : std::integral_constant<uint32_t, 1> {};
+template <typename T>
+struct MaxInstances<T, std::void_t<decltype(T::kMaxInstances)>>
+    : std::integral_constant<uint32_t, static_cast<uint32_t>(T::kMaxInstances)> {};
+
+template <typename T>
+hrc_status InitHook(const char* path) {
+  try {
+    return static_cast<hrc_status>(T::Init(path));
+  } catch (...) {
+    return HRC_E_INTERNAL;
+  }
+}
+template <typename T>
+void DeinitHook() {
+  try {
+    T::Deinit();
+  } catch (...) {
+  }
+}
+template <typename T>
+constexpr hrc_status (*InitOf())(const char*) {
+  if constexpr (HasInit<T>::value) {
+    return &InitHook<T>;
+  } else {
+    return nullptr;
+  }
+}
+template <typename T>
+constexpr void (*DeinitOf())(void) {
+  if constexpr (HasDeinit<T>::value) {
+    return &DeinitHook<T>;
+  } else {
+    return nullptr;
+  }
+}
+
+template <typename T>
 void Destroy(const hrc_plugin* p) {
   auto* inst = static_cast<Instance<T>*>(p->plugin_data);
   try {
@@ -298,12 +412,15 @@ const hrc_plugin* Create(const hrc_host* host, bool is_world) {
   inst->world.next_time = &NextTime<T>;
   inst->world.advance = &Advance<T>;
   inst->world.resume = &Resume<T>;
+  inst->clock.size = sizeof(hrc_plugin_clock);
+  inst->clock.advanced = &Advanced<T>;
   inst->c.size = sizeof(hrc_plugin);
   inst->c.plugin_data = inst;
   inst->c.start_action = &StartAction<T>;
   inst->c.cancel = &Cancel<T>;
   inst->c.destroy = &Destroy<T>;
   inst->c.world = is_world ? &inst->world : nullptr;
+  inst->c.get_extension = &GetExtension<T>;
   return &inst->c;
 }
 
@@ -325,7 +442,8 @@ constexpr bool StrEq(const char* a, const char* b) {
 //   event_types  NULL-terminated `const char* const[]` or nullptr
 //   actions      NULL-terminated `const char* const[]` or nullptr
 //   description  string literal
-// Use once per library, at namespace scope.
+// Use once per library, at namespace scope. The ABI 1.1 fields (init, deinit,
+// max_instances) come from Class's optional static members (top of this file).
 #define HRC_PLUGIN(Class, id, version, kind, event_types, actions, description)                \
   static const hrc_plugin* hrc_sdk_create_(const hrc_host* host) {                             \
     return ::hrc::sdk::detail::Create<Class>(host,                                             \
@@ -341,6 +459,10 @@ constexpr bool StrEq(const char* a, const char* b) {
                                             event_types,                                       \
                                             actions,                                           \
                                             description,                                       \
-                                            &hrc_sdk_create_};                                 \
+                                            &hrc_sdk_create_,                                  \
+                                            ::hrc::sdk::detail::InitOf<Class>(),               \
+                                            ::hrc::sdk::detail::DeinitOf<Class>(),             \
+                                            ::hrc::sdk::detail::MaxInstances<Class>::value,    \
+                                            0};                                                \
     return &d;                                                                                 \
   }

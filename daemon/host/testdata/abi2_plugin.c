@@ -18,6 +18,10 @@ static const hrc_plugin_descriptor kDescriptor = {sizeof(hrc_plugin_descriptor),
                                                   NULL,
                                                   kActions,
                                                   "a plugin from a future ABI",
-                                                  create};
+                                                  create,
+                                                  NULL,
+                                                  NULL,
+                                                  0,
+                                                  0};
 
 HRC_PLUGIN_EXPORT const hrc_plugin_descriptor* hrc_plugin_entry(void) { return &kDescriptor; }

@@ -162,8 +162,8 @@ Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& f
     return InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   if (!root.IsMap()) return InvalidArgument(file + ":1: the cell file must be a YAML map");
-  HRC_RETURN_IF_ERROR(
-      CheckKeys(file, root, "", {"name", "model", "actions", "plugins", "world", "seeds"}));
+  HRC_RETURN_IF_ERROR(CheckKeys(
+      file, root, "", {"name", "model", "actions", "plugins", "world", "worlds", "seeds"}));
   CellConfig c;
   c.file = fs::absolute(file).lexically_normal();
   c.name = root["name"] ? root["name"].as<std::string>() : fs::path(file).stem().string();
@@ -206,9 +206,37 @@ Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& f
       c.plugin_config[id] = std::move(section);
     }
   }
+  if (root["world"] && root["worlds"]) {
+    return InvalidArgument(Where(file, root["worlds"], "worlds") +
+                           ": give either `world: ID` (one world) or `worlds: [ID, ...]`, not "
+                           "both (`world:` is at line " +
+                           std::to_string(root["world"].Mark().line + 1) + ")");
+  }
   if (YAML::Node w = root["world"]) {
-    if (!w.IsScalar()) return InvalidArgument(Where(file, w, "world") + ": expected a plugin id");
-    c.world_plugin = w.as<std::string>();
+    if (!w.IsScalar() || w.as<std::string>().empty()) {
+      return InvalidArgument(Where(file, w, "world") +
+                             ": expected a plugin id (several worlds: `worlds: [ID, ...]`)");
+    }
+    c.world_plugins.push_back(w.as<std::string>());
+  }
+  if (YAML::Node w = root["worlds"]) {
+    if (!w.IsSequence()) {
+      return InvalidArgument(
+          Where(file, w, "worlds") +
+          ": expected a list of world plugin ids, e.g. [sim.script, sim.person]");
+    }
+    for (size_t i = 0; i < w.size(); ++i) {
+      const std::string field = "worlds[" + std::to_string(i) + "]";
+      if (!w[i].IsScalar() || w[i].as<std::string>().empty()) {
+        return InvalidArgument(Where(file, w[i], field) + ": expected a plugin id");
+      }
+      const std::string id = w[i].as<std::string>();
+      if (std::find(c.world_plugins.begin(), c.world_plugins.end(), id) != c.world_plugins.end()) {
+        return InvalidArgument(Where(file, w[i], field) + ": '" + id +
+                               "' is listed twice; list each world once");
+      }
+      c.world_plugins.push_back(id);
+    }
   }
   c.seeds["world"] = 1;
   if (YAML::Node s = root["seeds"]) {
@@ -538,9 +566,12 @@ nlohmann::json DaemonConfig::ToJson() const {
   j["time_scale"] = time_scale;
   nlohmann::json routes = nlohmann::json::array();
   for (const auto& r : cell.routes) routes.push_back({{"match", r.match}, {"plugin", r.plugin}});
-  j["cell"] = {{"file", cell.file},        {"name", cell.name},
-               {"model_path", cell.model_path}, {"actions", routes},
-               {"plugins", cell.plugin_config}, {"world", cell.world_plugin},
+  j["cell"] = {{"file", cell.file},
+               {"name", cell.name},
+               {"model_path", cell.model_path},
+               {"actions", routes},
+               {"plugins", cell.plugin_config},
+               {"worlds", cell.world_plugins},
                {"seeds", cell.seeds}};
   return j;
 }

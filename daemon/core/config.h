@@ -46,9 +46,11 @@ struct CellConfig {
   // gets "cell_dir" (the cell file's directory) added, so a plugin resolves
   // relative paths in it. Default: empty.
   std::map<std::string, nlohmann::json> plugin_config;
-  // `world:` id of the hrc.world/1 plugin that owns virtual time. Default: ""
-  // (no world: virtual time follows the wall clock).
-  std::string world_plugin;
+  // `worlds:` ids of the hrc.world/1 plugins that own virtual time, in the order the core
+  // calls them (deliver, advance, the idle notice: docs/architecture.md "The world
+  // protocol"); `world: ID` is the one-world spelling, `worlds: [ID]`. Giving both is an
+  // error. Default: none (no world: virtual time follows the wall clock).
+  std::vector<std::string> world_plugins;
   // `seeds:` name -> seed, recorded in the run start. Default: {"world": 1}.
   std::map<std::string, uint64_t> seeds;
 

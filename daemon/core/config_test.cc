@@ -42,7 +42,7 @@ TEST_F(ConfigTest, DefaultsAndRelativePaths) {
   EXPECT_EQ(c->socket_mode, 0660u);
   EXPECT_EQ(c->queue_bound, 4096u);
   EXPECT_EQ(c->cell.model_text, "name: m\n");
-  EXPECT_EQ(c->cell.world_plugin, "sim.script");
+  EXPECT_EQ(c->cell.world_plugins, std::vector<std::string>{"sim.script"});
   EXPECT_EQ(c->cell.RouteFor("perception.track_hands"), "sim.script");
   EXPECT_EQ(c->cell.RouteFor("speech.say"), "speech");
   EXPECT_FALSE(c->cell.RouteFor("motion.grasp").has_value());
@@ -51,7 +51,7 @@ TEST_F(ConfigTest, DefaultsAndRelativePaths) {
   EXPECT_EQ(c->cell.seeds.at("world"), 1u);
   auto j = c->ToJson();
   EXPECT_EQ(j["durability"], "always");
-  EXPECT_EQ(j["cell"]["world"], "sim.script");
+  EXPECT_EQ(j["cell"]["worlds"], nlohmann::json::array({"sim.script"}));
 
   o.data_dir = (dir_ / "other").string();
   o.socket_path = (dir_ / "s.sock").string();
@@ -72,8 +72,7 @@ TEST_F(ConfigTest, ErrorsNameFileLineField) {
   EXPECT_NE(r.status().message().find(":1: durability"), std::string::npos);
   r = ParseDaemonConfig("\nsnapshot:\n  every_event: 3\n", f);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find(":3: snapshot.every_event: unknown field"),
-            std::string::npos)
+  EXPECT_NE(r.status().message().find(":3: snapshot.every_event: unknown field"), std::string::npos)
       << r.status().message();
   r = ParseDaemonConfig("socket: {mode: 999}\n", f);
   ASSERT_FALSE(r.ok());
@@ -92,6 +91,48 @@ TEST_F(ConfigTest, ErrorsNameFileLineField) {
   ASSERT_FALSE(cell.ok());
   EXPECT_NE(cell.status().message().find(":2: seeds.world"), std::string::npos)
       << cell.status().message();
+}
+
+// Issue 10, item 4: several worlds per cell. `worlds: [a, b]` keeps the listed order (the
+// order the core calls them in) and is recorded; `world: a` still means `worlds: [a]`; both,
+// a repeated id, or a non-list are refused naming file:line and the field.
+TEST_F(ConfigTest, SeveralWorldsInListedOrder) {
+  const std::string f = (dir_ / "cells/w.yaml").string();
+  auto c = ParseCellConfig("model: ../model.yaml\nworlds: [sim.script, test.ticker]\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->world_plugins, (std::vector<std::string>{"sim.script", "test.ticker"}));
+  c = ParseCellConfig("model: ../model.yaml\nworlds:\n  - test.ticker\n  - sim.script\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->world_plugins, (std::vector<std::string>{"test.ticker", "sim.script"}));
+  DaemonConfig d;
+  d.cell = *c;
+  EXPECT_EQ(d.ToJson()["cell"]["worlds"], nlohmann::json::array({"test.ticker", "sim.script"}));
+
+  c = ParseCellConfig("model: ../model.yaml\nworld: sim.script\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->world_plugins, std::vector<std::string>{"sim.script"});
+  c = ParseCellConfig("model: ../model.yaml\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_TRUE(c->world_plugins.empty());
+  EXPECT_EQ(DaemonConfig{}.ToJson()["cell"]["worlds"], nlohmann::json::array());
+
+  c = ParseCellConfig("model: ../model.yaml\nworld: sim.script\nworlds: [test.ticker]\n", f);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find(f + ":3: worlds: give either `world: ID`"), std::string::npos)
+      << c.status().message();
+  EXPECT_NE(c.status().message().find("line 2"), std::string::npos) << c.status().message();
+  c = ParseCellConfig("model: ../model.yaml\nworlds: [a, b, a]\n", f);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find(f + ":2: worlds[2]: 'a' is listed twice"), std::string::npos)
+      << c.status().message();
+  c = ParseCellConfig("model: ../model.yaml\nworlds: sim.script\n", f);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find(f + ":2: worlds: expected a list"), std::string::npos)
+      << c.status().message();
+  c = ParseCellConfig("model: ../model.yaml\nworlds: [[a]]\n", f);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find(":2: worlds[0]: expected a plugin id"), std::string::npos)
+      << c.status().message();
 }
 
 TEST_F(ConfigTest, TimeScale) {
@@ -128,7 +169,7 @@ TEST(ConfigRepo, ShippedConfigParses) {
   o.config_file = std::string(src) + "/config/hrcd.yaml";
   auto c = LoadConfig(o);
   ASSERT_TRUE(c.ok()) << c.status().ToString();
-  EXPECT_EQ(c->cell.world_plugin, "sim.script");
+  EXPECT_EQ(c->cell.world_plugins, std::vector<std::string>{"sim.script"});
   EXPECT_FALSE(c->cell.model_text.empty());
 }
 

@@ -103,12 +103,13 @@ host::HostOptions HostOptionsOf(const DaemonConfig& config) {
 Result<std::vector<host::PluginInfo>> ValidatePlugins(const DaemonConfig& config) {
   auto infos = host::PluginHost::Validate(HostOptionsOf(config));
   if (!infos.ok()) return infos.status().Prefixed("loading plugins");
-  const std::string& w = config.cell.world_plugin;
-  if (!w.empty() && std::none_of(infos->begin(), infos->end(), [&](const host::PluginInfo& i) {
-        return i.id == w && i.kind == HRC_KIND_WORLD;
-      })) {
-    return FailedPrecondition(config.cell.file + ": world: plugin '" + w +
-                              "' is not a loaded hrc.world/1 plugin (check plugin_dirs)");
+  for (const std::string& w : config.cell.world_plugins) {
+    if (std::none_of(infos->begin(), infos->end(), [&](const host::PluginInfo& i) {
+          return i.id == w && i.kind == HRC_KIND_WORLD;
+        })) {
+      return FailedPrecondition(config.cell.file + ": worlds: plugin '" + w +
+                                "' is not a loaded hrc.world/1 plugin (check plugin_dirs)");
+    }
   }
   return infos;
 }
@@ -148,7 +149,13 @@ class Core::Impl {
   model::StepResult scratch;
   std::unique_ptr<host::PluginHost> host;
   std::unique_ptr<rpc::Server> server;
-  std::string world;  // world plugin id, "" if none
+  // The cell's world plugins in its listed order (`worlds:`), empty if none: every one gets
+  // each step record and the idle notice and is advanced, in this order (docs/architecture.md,
+  // "The world protocol"). Set in Open, then read-only (read by plugin threads too).
+  std::vector<std::string> worlds;
+  bool IsWorld(const std::string& id) const {
+    return std::find(worlds.begin(), worlds.end(), id) != worlds.end();
+  }
   uint64_t run = 0;
   uint64_t run_start_seq = 0;
 
@@ -159,17 +166,20 @@ class Core::Impl {
   std::string run_model_hash;   // and its recorded model hash
   uint64_t last_input_seq = 0;  // the newest input (or run start) folded
   int64_t last_vtime = 0;       // its virtual time
-  std::vector<json> world_events;              // this run's inputs from the world (Resume)
+  // This run's inputs from the worlds, each with its "source" (the world's id): Resume
+  // gives each world its own.
+  std::vector<json> world_events;
   std::map<std::string, json> requests_by_id;  // "seq.index" -> request json (this run)
 
-  // Records an input folded at `seq` for a restart: its time, and for the world's own
-  // inputs the event World::Resume replays (an action result names its request).
+  // Records an input folded at `seq` for a restart: its time, and for a world's own
+  // inputs (its proposals, and the results of the requests routed to it, which it answers
+  // itself) the event its Resume replays (an action result names its request).
   void TrackInput(const InputEvent& e, uint64_t seq) {
     last_input_seq = seq;
     last_vtime = e.vtime;
-    if (world.empty() || e.source != world) return;
+    if (!IsWorld(e.source)) return;
     json w = {{"type", std::string(TypeName(e.type))}, {"vtime", e.vtime},
-              {"name", e.name}, {"args", e.args}};
+              {"name", e.name}, {"args", e.args}, {"source", e.source}};
     if (e.type == rt::kActionResult) {
       std::string id = e.request.ToString();
       w["request"] = id;
@@ -191,6 +201,21 @@ class Core::Impl {
   void Track(const InputEvent& in, uint64_t seq, const StepRecord& s) {
     TrackInput(in, seq);
     TrackStep(s.body);
+  }
+  // The events of world `w` in world_events, as its Resume takes them (without "source"; an
+  // entry without one, from a checkpoint of a one-world core, is the first world's).
+  json OwnEvents(const std::string& w) const {
+    json out = json::array();
+    for (const auto& e : world_events) {
+      const std::string src = e.is_object() && e.contains("source") && e["source"].is_string()
+                                  ? e["source"].get<std::string>()
+                                  : worlds.front();
+      if (src != w) continue;
+      json c = e;
+      if (c.is_object()) c.erase("source");
+      out.push_back(std::move(c));
+    }
+    return out;
   }
 
   // queue
@@ -309,10 +334,21 @@ class Core::Impl {
     qcv.notify_all();
   }
 
+  // A request that waits on the world (hrc.streaming/1) is not waited for: it is answered
+  // at a later advance of virtual time (docs/plugins.md, "Streaming actions").
   bool Settled() {
+    const std::vector<host::RequestId> waiting =
+        host ? host->Waiting() : std::vector<host::RequestId>{};
     std::lock_guard<std::mutex> lock(qmu);
-    return messages_in_flight.empty() && nonworld_in_flight.empty() &&
-           (host == nullptr || host->starts_in_flight() == 0);
+    if (!messages_in_flight.empty() || (host != nullptr && host->starts_in_flight() != 0)) {
+      return false;
+    }
+    for (const RequestId& id : nonworld_in_flight) {
+      if (!std::binary_search(waiting.begin(), waiting.end(), host::RequestId{id.seq, id.index})) {
+        return false;
+      }
+    }
+    return true;
   }
 
   // Appends records; returns the seq of the first. Waits until durable.
@@ -373,7 +409,7 @@ class Core::Impl {
 
   // The effects of one folded step, released after durability.
   struct Effects {
-    json step_record;  // delivered to the world
+    json step_record;  // delivered to every world
     std::vector<host::ActionRequest> dispatch;
     std::vector<host::ActionRequest> say;
     std::vector<RequestId> cancel;
@@ -424,12 +460,13 @@ class Core::Impl {
   }
 
   void Release(Effects& e) {
-    if (!world.empty()) (void)host->Deliver(world, e.step_record);
+    // Every world hears the step before its requests are dispatched, in the cell's order.
+    for (const auto& w : worlds) (void)host->Deliver(w, e.step_record);
     for (const auto& id : e.cancel) Cancel(id, host::Outcome::kFailure, "cancelled by the model");
     for (auto& a : e.dispatch) {
-      bool to_world = false;
+      bool to_world = false;  // a request any world answers is not waited for when settling
       auto route = host->Route(a.action);
-      if (route.ok()) to_world = *route == world;
+      if (route.ok()) to_world = IsWorld(*route);
       RequestId id{a.id.seq, a.id.index};
       if (!to_world) {
         std::lock_guard<std::mutex> lock(qmu);
@@ -788,13 +825,15 @@ class Core::Impl {
     qcv.notify_all();
   }
 
-  // World protocol: when settled and nothing is ready, advance virtual time.
-  // Returns false when there is nothing scheduled anywhere (idle).
+  // World protocol: when settled and nothing is ready, advance virtual time to the earliest
+  // of every world's next time and the model's timers and deadlines, then let every world,
+  // in the cell's order, propose what is due then (docs/architecture.md, "The world
+  // protocol"). Returns false when there is nothing scheduled anywhere (idle).
   bool Advance() {
     std::optional<int64_t> t;
-    if (!world.empty()) {
-      auto wt = host->NextTime(world);
-      if (wt.ok() && wt->has_value()) t = **wt;
+    for (const auto& w : worlds) {
+      auto wt = host->NextTime(w);
+      if (wt.ok() && wt->has_value() && (!t || **wt < *t)) t = **wt;
     }
     for (const auto& tm : state.timers) {
       if (!t || tm.fire_at_vtime_ns < *t) t = tm.fire_at_vtime_ns;
@@ -807,6 +846,8 @@ class Core::Impl {
     for (const auto& p : state.pending) {
       if (!t || p.deadline_vtime_ns < *t) t = p.deadline_vtime_ns;
     }
+    // A streaming request waiting until a virtual time stops the clock there.
+    if (const host::VTime w = host->NextWake(); w != host::kNoTime && (!t || w < *t)) t = w;
     if (!t) return false;
     int64_t target = std::max(*t, self->now_.load());
     if (cfg.realtime) {
@@ -832,7 +873,12 @@ class Core::Impl {
     for (const auto& p : state.pending) {
       if (p.deadline_vtime_ns <= target) fire(p.id);
     }
-    if (!world.empty()) (void)host->Advance(world, target);
+    // Each world's proposals at `target` are queued, not folded, until all have run; the
+    // fold sorts them by (vtime, source, ...), so the call order does not reach the log.
+    for (const auto& w : worlds) (void)host->Advance(w, target);
+    // Then every plugin whose streaming wait is over hears the new time (hrc.clock/1), and
+    // its request is in flight again until it answers or waits again.
+    (void)host->AdvanceClock(target);
     return true;
   }
 };
@@ -903,7 +949,7 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
 
   // The newest checkpoint (docs/events.md, "Checkpoint"): what the scan below learnt
   // from the log up to its seq, so that only the records after it are read.
-  C.world = config.cell.world_plugin;
+  C.worlds = config.cell.world_plugins;
   std::optional<json> cp;
   {
     auto c = C.store->LatestSnapshot(CheckpointKey());
@@ -1113,12 +1159,14 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
   auto h = host::PluginHost::Create(ho, core.get());
   if (!h.ok()) return h.status().Prefixed("loading plugins");
   C.host = std::move(*h);
-  C.world = config.cell.world_plugin;
-  if (!C.world.empty()) {
+  C.worlds = config.cell.world_plugins;
+  {
     auto ws = C.host->Worlds();
-    if (std::find(ws.begin(), ws.end(), C.world) == ws.end()) {
-      return FailedPrecondition(config.cell.file + ": world: plugin '" + C.world +
-                                "' is not a loaded hrc.world/1 plugin (check plugin_dirs)");
+    for (const auto& w : C.worlds) {
+      if (std::find(ws.begin(), ws.end(), w) == ws.end()) {
+        return FailedPrecondition(config.cell.file + ": worlds: plugin '" + w +
+                                  "' is not a loaded hrc.world/1 plugin (check plugin_dirs)");
+      }
     }
   }
 
@@ -1139,7 +1187,8 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
     for (auto& e : effects) C.Release(e);
   } else {
     C.Publish(C.store->last_seq());
-    if (!C.world.empty()) (void)C.host->Resume(C.world, last_vtime, json(C.world_events));
+    // Each world, in the cell's order, gets its own recorded events.
+    for (const auto& w : C.worlds) (void)C.host->Resume(w, last_vtime, C.OwnEvents(w));
     // Re-issue what was in flight; the model's deadlines still hold.
     for (const auto& p : C.state.pending) {
       std::string id = model::ToString(p.id);
@@ -1199,7 +1248,7 @@ hrc::Status Core::Run() {
                      [&] { return !C.queue.empty() || C.stopping; });
       continue;
     }
-    if (!C.ready.empty() && (C.world.empty() || C.Settled())) {
+    if (!C.ready.empty() && (C.worlds.empty() || C.Settled())) {
       HRC_RETURN_IF_ERROR(C.FoldReady());
       continue;
     }
@@ -1233,10 +1282,12 @@ hrc::Status Core::Run() {
       stopping = C.stopping;
     }
     if (stopping) break;
-    if (!C.paused && !C.world.empty() && C.Advance()) continue;
-    if (!C.world.empty() && !C.idle_told) {
+    if (!C.paused && !C.worlds.empty() && C.Advance()) continue;
+    if (!C.worlds.empty() && !C.idle_told) {
       C.idle_told = true;
-      (void)C.host->Deliver(C.world, {{"kind", "idle"}, {"vtime", now_.load()}});
+      for (const auto& w : C.worlds) {
+        (void)C.host->Deliver(w, {{"kind", "idle"}, {"vtime", now_.load()}});
+      }
       continue;
     }
     std::unique_lock<std::mutex> lock(C.qmu);
@@ -1331,6 +1382,12 @@ void Core::OnCompletion(host::Completion c) {
     impl_->nonworld_in_flight.erase(id);
     impl_->released_nonworld.erase(id);
     message = impl_->messages_in_flight.erase(id) + impl_->released_messages.erase(id) > 0;
+    if (c.deadline_expired) {
+      // A streaming request past its deadline, ended by the host at this advance: the
+      // model times it out by its own deadline timer (docs/plugins.md, "Streaming actions").
+      impl_->qcv.notify_all();
+      return;
+    }
     if (!message && impl_->expired.count(id) && c.by_host) {
       impl_->qcv.notify_all();
       return;  // our own cancellation coming back
@@ -1366,7 +1423,7 @@ void Core::OnCompletion(host::Completion c) {
   }
   if (c.outcome != host::Outcome::kOk) {
     // A world's failures are simulated answers (its script says so); any other is news.
-    if (c.source == impl_->world && !c.by_host) {
+    if (impl_->IsWorld(c.source) && !c.by_host) {
       spdlog::info("world {}: request {} {} answered {}: {}", c.source, id.ToString(), c.action,
                    host::OutcomeName(c.outcome), error);
     } else {

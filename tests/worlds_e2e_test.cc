@@ -79,13 +79,12 @@ Log Read(const fs::path& dir) {
   return l;
 }
 
-class WorldsTest : public ::testing::Test {
+class WorldsTest : public e2e::HrcdScenario {
  protected:
+  WorldsTest() : HrcdScenario("hrcd_worlds") {}
   void SetUp() override {
-    src_ = Env("HRC_SOURCE_DIR");
-    bin_ = Env("HRC_BINARY_DIR");
-    if (src_.empty() || bin_.empty()) GTEST_SKIP() << "run through ctest";
-    dir_ = e2e::TestDir("hrcd_worlds");
+    HrcdScenario::SetUp();
+    if (IsSkipped()) return;
     const fs::path config = fs::path(src_) / "config";
     std::ofstream(dir_ / "cell.yaml")
         << "name: table\n"
@@ -97,28 +96,15 @@ class WorldsTest : public ::testing::Test {
         << "  sim.script:\n    script: " << (config / "scripts/table_seq1.yaml").string() << "\n"
         << "  test.ticker: {period_ms: " << kPeriodMs << ", count: " << kTicks << "}\n"
         << "seeds: {world: 1}\n";
-    std::ofstream(dir_ / "hrcd.yaml")
-        << "data_dir: " << (dir_ / "data").string() << "\n"
-        << "socket: {path: " << (dir_ / "s.sock").string() << "}\n"
-        << "snapshot: {every_events: 7, every_seconds: 0}\n"
-        << "plugin_dirs: [" << (fs::path(bin_) / "hrc-plugins").string() << ", " << HRC_TICKER_DIR
-        << "]\n"
-        << "log_level: warn\n"
-        << "cell: " << (dir_ / "cell.yaml").string() << "\n";
-  }
-  void TearDown() override {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-    if (!dir_.empty() && !HasFailure()) fs::remove_all(dir_);
+    e2e::WriteHrcdYaml(dir_, {dir_ / "data",
+                              {fs::path(bin_) / "hrc-plugins", HRC_TICKER_DIR},
+                              dir_ / "cell.yaml",
+                              "warn",
+                              "snapshot: {every_events: 7, every_seconds: 0}\n"});
   }
 
   void Start() {
-    std::vector<std::string> args = {(fs::path(bin_) / "daemon/core/hrcd").string(), "--config",
-                                     (dir_ / "hrcd.yaml").string()};
-    args.insert(args.end(), extra_args_.begin(), extra_args_.end());
-    pid_ = e2e::SpawnLogged(args, dir_ / "hrcd.log");
+    pid_ = e2e::SpawnHrcd(bin_, dir_, extra_args_);
     ASSERT_GT(pid_, 0);
   }
   int Wait(int timeout_ms) {
@@ -148,9 +134,6 @@ class WorldsTest : public ::testing::Test {
     return Read(dir_ / "data");
   }
 
-  std::string src_, bin_;
-  fs::path dir_;
-  pid_t pid_ = 0;
   std::vector<std::string> extra_args_;  // more hrcd arguments for every Start
 };
 

@@ -1376,23 +1376,41 @@ void Core::OnCompletion(host::Completion c) {
       c.result.is_object() && c.result.contains("error") && c.result["error"].is_string()
           ? c.result["error"].get<std::string>()
           : c.result.dump();
-  bool message = false;
-  {
+  // The request stops counting as in flight only once whatever it leaves to fold is queued:
+  // in between, a world cell would look settled with its result not yet queued, and the
+  // core would advance virtual time past it — fire its deadline, advance the worlds — so the
+  // log would depend on thread timing (crusher_e2e_test saw it as a 100 s run instead of 91).
+  auto done_in_flight = [this, id] {
     std::lock_guard<std::mutex> lock(impl_->qmu);
     impl_->nonworld_in_flight.erase(id);
     impl_->released_nonworld.erase(id);
-    message = impl_->messages_in_flight.erase(id) + impl_->released_messages.erase(id) > 0;
+    impl_->messages_in_flight.erase(id);
+    impl_->released_messages.erase(id);
+    impl_->qcv.notify_all();
+  };
+  bool message = false;
+  {
+    std::lock_guard<std::mutex> lock(impl_->qmu);
+    message = impl_->messages_in_flight.count(id) + impl_->released_messages.count(id) > 0;
     if (c.deadline_expired) {
       // A streaming request past its deadline, ended by the host at this advance: the
       // model times it out by its own deadline timer (docs/plugins.md, "Streaming actions").
+      impl_->nonworld_in_flight.erase(id);
+      impl_->released_nonworld.erase(id);
       impl_->qcv.notify_all();
       return;
     }
     if (!message && impl_->expired.count(id) && c.by_host) {
+      impl_->nonworld_in_flight.erase(id);
+      impl_->released_nonworld.erase(id);
       impl_->qcv.notify_all();
       return;  // our own cancellation coming back
     }
     if (message && c.outcome == host::Outcome::kOk) {
+      impl_->messages_in_flight.erase(id);
+      impl_->released_messages.erase(id);
+      impl_->nonworld_in_flight.erase(id);
+      impl_->released_nonworld.erase(id);
       impl_->qcv.notify_all();
       return;  // a verbal message was said; the step record already has it
     }
@@ -1417,8 +1435,7 @@ void Core::OnCompletion(host::Completion c) {
                              {"result", c.result}}},
                  {"vtime", now_.load()}};
     impl_->Enqueue(std::move(it), false);
-    std::lock_guard<std::mutex> lock(impl_->qmu);
-    impl_->qcv.notify_all();
+    done_in_flight();
     return;
   }
   if (c.outcome != host::Outcome::kOk) {
@@ -1460,6 +1477,7 @@ void Core::OnCompletion(host::Completion c) {
     it.input.result = {{"error", why}, {"bytes", bytes}, {"limit", kMaxPayload}};
   }
   impl_->Enqueue(std::move(it), false);
+  done_in_flight();
 }
 
 void Core::OnHostNotice(host::Notice n) {

@@ -843,8 +843,13 @@ class Core::Impl {
     // as the request's timeout (docs/events.md, timer_fired). Without these, a request that
     // was never answered kept the cell idle for ever, and one answered late — a world's
     // motion.grasp at 355 s for a 339.5 s deadline — was taken as ok (issue 9, defect 12).
-    for (const auto& p : state.pending) {
-      if (!t || p.deadline_vtime_ns < *t) t = p.deadline_vtime_ns;
+    // Once the model is in a final state nothing it still lists as pending can matter: its
+    // deadline is not a reason to move the clock (a timer fired after the finish was folded
+    // as an ignored step, and the run's last step no longer said finished).
+    if (!state.finished) {
+      for (const auto& p : state.pending) {
+        if (!t || p.deadline_vtime_ns < *t) t = p.deadline_vtime_ns;
+      }
     }
     // A streaming request waiting until a virtual time stops the clock there.
     if (const host::VTime w = host->NextWake(); w != host::kNoTime && (!t || w < *t)) t = w;
@@ -870,8 +875,10 @@ class Core::Impl {
     for (const auto& tm : state.timers) {
       if (tm.fire_at_vtime_ns <= target) fire(tm.id);
     }
-    for (const auto& p : state.pending) {
-      if (p.deadline_vtime_ns <= target) fire(p.id);
+    if (!state.finished) {
+      for (const auto& p : state.pending) {
+        if (p.deadline_vtime_ns <= target) fire(p.id);
+      }
     }
     // Each world's proposals at `target` are queued, not folded, until all have run; the
     // fold sorts them by (vtime, source, ...), so the call order does not reach the log.

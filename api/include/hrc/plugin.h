@@ -77,7 +77,7 @@ typedef int32_t hrc_status;
 #define HRC_E_NOT_FOUND 2        /* unknown or expired request id (result discarded) */
 #define HRC_E_PERMISSION 3       /* undeclared event type; another plugin's request id */
 #define HRC_E_UNAVAILABLE 4      /* queue full past its deadline, host shutting down */
-#define HRC_E_UNSUPPORTED 5      /* reserved service (frames in ABI 1.0), unknown action */
+#define HRC_E_UNSUPPORTED 5      /* reserved service (frames in a 1.0 host), unknown action */
 #define HRC_E_INTERNAL 6         /* the plugin failed in a way it cannot describe */
 
 /* Outcome of an action, as reported by hrc_host.complete. */
@@ -103,17 +103,41 @@ typedef struct hrc_request_id {
   uint32_t reserved;
 } hrc_request_id;
 
-/* A camera frame from the host's frame ring (docs/architecture.md, "Large data (camera frames)").
- * RESERVED in ABI 1.0: frame_get returns HRC_E_UNSUPPORTED. The layout is fixed now
- * so that perception plugins built against 1.0 keep working when frames arrive. */
+/* A camera frame in the host's frame ring (docs/plugins.md, "Frames"; docs/architecture.md,
+ * "Large data (camera frames)"). Filled by frame_get; every pointer is owned by the host and
+ * valid until this instance calls frame_release(frame_id). The pixels ARE the producer's
+ * buffer (no copy): read them, never write them. Encodings: rgb8 (3 bytes per pixel R, G, B,
+ * 8 bits each) and depth16 (uint16 millimetres along the optical axis, 0 = no depth), both
+ * row-major from the top-left pixel, rows `rgb_stride` / `depth_stride` bytes apart. Either
+ * stream may be NULL (a camera with one stream). The layout of ABI 1.0 is kept; 1.1 appends
+ * the rest, so a 1.0 reader (size 48) still gets id, time, size and pixels. */
 typedef struct hrc_frame {
   size_t size;
   uint64_t frame_id;
   hrc_vtime vtime; /* capture time */
   uint32_t width;
   uint32_t height;
-  const uint8_t* rgb;    /* width*height*3 bytes, row-major, owned by the host */
-  const uint16_t* depth; /* width*height depth values in mm, 0 = none, owned by the host */
+  const uint8_t* rgb;    /* rgb8: height rows of width*3 bytes; NULL if the camera has none */
+  const uint16_t* depth; /* depth16 in mm, 0 = none; NULL if the camera has none */
+
+  /* --- ABI 1.1 (present when size > 48) --- */
+  const char* camera_id; /* NUL-terminated, host-owned, valid until destroy() */
+  uint32_t rgb_stride;   /* bytes from one rgb row to the next (>= width*3); 0 if no rgb */
+  uint32_t depth_stride; /* bytes from one depth row to the next (>= width*2); 0 if no depth */
+  /* Pinhole intrinsics in pixels (the pixel centre of the top-left pixel is (0, 0)). */
+  double fx, fy, cx, cy;
+  /* Plumb-bob distortion k1 k2 p1 p2 k3 (OpenCV's order); all 0 = an ideal pinhole. */
+  double distortion[5];
+  /* The camera's pose in the cell frame at capture: a row-major 4x4 rigid transform that
+   * maps a point in the camera's optical frame (x right, y down, z forward, metres) to
+   * the cell frame (metres): p_cell = pose * [p_cam; 1]. pose[12..15] = 0 0 0 1. */
+  double pose[16];
+  /* XXH3-64 (seed 0) of the pixels, computed by the host at publish: the rgb rows
+   * (width*3 bytes each, padding excluded), then the depth rows (width*2 bytes each,
+   * little-endian), as one stream. A result computed from a frame names id and hash. */
+  uint64_t content_hash;
+  /* The camera's own frame number: 1 for its first published frame, +1 per publish. */
+  uint64_t camera_frame;
 } hrc_frame;
 
 /* Services the host offers one plugin instance. Owned by the host; valid from create()
@@ -156,17 +180,24 @@ typedef struct hrc_host {
    * operator, past its deadline, or failed by the watchdog. A long action polls it. */
   int (*is_cancelled)(void* ctx, hrc_request_id id);
 
-  /* [any-thread] RESERVED (ABI 1.0 returns HRC_E_UNSUPPORTED). Fill *out (whose
-   * `size` the caller sets) with frame `frame_id`; the pixels stay valid until
-   * frame_release(frame_id) is called by this plugin. */
+  /* [any-thread] Fill *out (whose `size` the caller sets; nothing past it is written)
+   * with frame `frame_id`, one this instance took with hrc_host_frames.next or one still
+   * queued for it as a subscriber (getting it takes it). The pixels stay valid until this
+   * instance calls frame_release(frame_id). Getting a frame twice holds it once.
+   * HRC_E_NOT_FOUND: not a frame of a camera this instance subscribes to (or already
+   * released, or dropped); HRC_E_INVALID_ARGUMENT: out NULL or out->size < 48. A 1.0 host
+   * returned HRC_E_UNSUPPORTED here. Same function as hrc_host_frames.frame_get. */
   hrc_status (*frame_get)(void* ctx, uint64_t frame_id, hrc_frame* out);
-  /* [any-thread] RESERVED. Release a frame obtained by frame_get. */
+  /* [any-thread] Release a frame this instance holds (taken by next or frame_get). In
+   * lockstep virtual time the clock waits for it (docs/plugins.md, "Frames"). Unknown or
+   * already released ids are ignored. */
   void (*frame_release)(void* ctx, uint64_t frame_id);
 
   /* --- ABI 1.1 (present when size > 80) --- */
   /* [any-thread] The host's extension `id` (NUL-terminated, "name/revision"), or NULL if
    * this host does not offer it. The pointer stays valid until destroy() returns. Pass
-   * `ctx` to the extension's functions. Known: HRC_EXT_HOST_INFO, HRC_EXT_STREAMING. */
+   * `ctx` to the extension's functions. Known: HRC_EXT_HOST_INFO, HRC_EXT_STREAMING,
+   * HRC_EXT_FRAMES. */
   const void* (*get_extension)(void* ctx, const char* id);
 } hrc_host;
 
@@ -227,7 +258,7 @@ struct hrc_plugin {
   /* --- ABI 1.1 (present when size > 48) --- */
   /* [thread-safe] The plugin's extension `id` ("name/revision"), or NULL if it offers no
    * such extension. May be NULL itself (offers none). The pointer stays valid until
-   * destroy. Known: HRC_EXT_CLOCK. */
+   * destroy. Known: HRC_EXT_CLOCK, HRC_EXT_FRAMES_SINK. */
   const void* (*get_extension)(const hrc_plugin* self, const char* id);
 };
 
@@ -271,6 +302,130 @@ typedef struct hrc_plugin_clock {
   size_t size;
   void (*advanced)(const hrc_plugin* self, hrc_vtime t);
 } hrc_plugin_clock;
+
+/* ---- Frames: hrc.frames/1 (docs/plugins.md, "Frames") ------------------------------------
+ *
+ * Camera frames travel through a ring of slots the host owns, one ring per camera, sized
+ * once when the camera is added. A producer (a world rendering a camera, a camera driver)
+ * acquires a free slot, writes the pixels into it and publishes it; every subscriber of
+ * that camera then takes it (next), maps it (frame_get: the very bytes the producer wrote)
+ * and releases it. Nothing is copied between producer and consumer.
+ *
+ * Frame ids: ((camera index + 1) << 48) | camera_frame, where the camera index is the
+ * order of add_camera calls in this run (0 for the first) and camera_frame counts that
+ * camera's publishes from 1. With cameras added in create() and frames published from
+ * [core-thread] hooks, ids are the same in every run of one seed. They are unique within
+ * one run of hrcd; after a restart they start again (the hash names the pixels).
+ *
+ * Virtual time (lockstep, the default): every subscriber gets every frame, and the core
+ * does not advance virtual time while a subscriber has a frame it has not taken or has not
+ * released. A subscriber that keeps one past the host's hang timeout (wall clock) is
+ * counted as hung (like an unanswered request), logged, and the host releases the frame.
+ * Under --realtime a subscriber's queue of untaken frames is bounded: a slow consumer
+ * loses its OLDEST untaken frames, each loss counted per camera and subscriber (shown by
+ * `hrcctl status`, recorded in the log as a frames_dropped record; docs/events.md). */
+
+/* Which streams a camera has (hrc_camera_desc.streams). */
+#define HRC_FRAME_STREAM_RGB 1u   /* rgb8 */
+#define HRC_FRAME_STREAM_DEPTH 2u /* depth16, millimetres */
+
+/* A camera: declared by its producer (add_camera), read back by anyone (camera). The
+ * intrinsics, distortion and conventions are those of hrc_frame. */
+typedef struct hrc_camera_desc {
+  size_t size;
+  const char* camera_id; /* unique per host: "head"; [A-Za-z0-9_.-], 1..64 chars */
+  uint32_t width;        /* pixels, 1..16384 */
+  uint32_t height;       /* pixels, 1..16384 */
+  uint32_t streams;      /* HRC_FRAME_STREAM_RGB | HRC_FRAME_STREAM_DEPTH, at least one */
+  uint32_t reserved;     /* 0 */
+  double rate_hz;        /* nominal frame rate (informative: the producer sets the pace) */
+  double fx, fy, cx, cy; /* pinhole intrinsics, pixels */
+  double distortion[5];  /* plumb-bob k1 k2 p1 p2 k3 */
+  /* Set by the host when read back with camera(): the producing instance's id and the
+   * number of slots in the camera's ring. Ignored by add_camera. */
+  const char* producer_id;
+  uint32_t ring_slots;
+  uint32_t reserved2; /* 0 */
+} hrc_camera_desc;
+
+/* A writable slot of a camera's ring, filled by acquire. Write the pixels, then publish
+ * or abandon it; the pointers are valid until then. Strides as in hrc_frame. */
+typedef struct hrc_frame_buffer {
+  size_t size;
+  uint64_t slot; /* opaque: pass it to publish or abandon */
+  uint32_t width;
+  uint32_t height;
+  uint8_t* rgb;    /* NULL if the camera has no rgb stream */
+  uint16_t* depth; /* NULL if the camera has no depth stream */
+  uint32_t rgb_stride;
+  uint32_t depth_stride;
+} hrc_frame_buffer;
+
+/* Host side: HRC_EXT_FRAMES. Every function is [any-thread] (the host serialises them
+ * internally and never calls into a plugin from inside one); ids of cameras are
+ * NUL-terminated. A camera belongs to the instance that added it: only it may acquire,
+ * publish and abandon. */
+#define HRC_EXT_FRAMES "hrc.frames/1"
+typedef struct hrc_host_frames {
+  size_t size;
+
+  /* --- producer --- */
+  /* [any-thread] Declare a camera (from create() or later; from create() for ids that are
+   * the same in every run). The host allocates its ring now. HRC_E_INVALID_ARGUMENT for a
+   * bad field (the host logs which), HRC_E_PERMISSION if another camera has this id. */
+  hrc_status (*add_camera)(void* ctx, const hrc_camera_desc* desc);
+  /* [any-thread] How many subscribers the camera has now (plugin instances and the host's
+   * own, e.g. frame recording); 0 for an unknown camera. A world renders only when > 0. */
+  uint32_t (*subscribers)(void* ctx, const char* camera_id);
+  /* [any-thread] A free slot of this instance's camera to write a frame into (*out's size
+   * set by the caller). HRC_E_UNAVAILABLE when every slot is still in use (the frame is
+   * lost: the host counts it as a producer drop); HRC_E_NOT_FOUND for an unknown camera,
+   * HRC_E_PERMISSION for another instance's. */
+  hrc_status (*acquire)(void* ctx, const char* camera_id, hrc_frame_buffer* out);
+  /* [any-thread] Publish an acquired slot: captured at virtual time `vtime` (not below the
+   * camera's previous frame) with the camera at `pose` (16 doubles as in hrc_frame.pose;
+   * NULL = identity). The host hashes the pixels and queues the frame to every subscriber;
+   * the slot is no longer the producer's. Sets *frame_id (may be NULL). With no
+   * subscriber the frame is dropped at once (still numbered). HRC_E_NOT_FOUND for a slot
+   * not acquired by this instance, HRC_E_INVALID_ARGUMENT for a vtime going back. */
+  hrc_status (*publish)(void* ctx, uint64_t slot, hrc_vtime vtime, const double* pose,
+                        uint64_t* frame_id);
+  /* [any-thread] Give an acquired slot back unpublished (no number is used). */
+  hrc_status (*abandon)(void* ctx, uint64_t slot);
+
+  /* --- consumer --- */
+  /* [any-thread] Start receiving the camera's frames: each frame published from now on is
+   * queued to this instance until it takes it. Subscribing twice is one subscription.
+   * HRC_E_NOT_FOUND for an unknown camera (the host logs the known ones). */
+  hrc_status (*subscribe)(void* ctx, const char* camera_id);
+  /* [any-thread] Stop: frames queued and not taken are released; frames this instance
+   * holds stay valid until it releases them. HRC_E_NOT_FOUND if not subscribed. */
+  hrc_status (*unsubscribe)(void* ctx, const char* camera_id);
+  /* [any-thread] Take the oldest frame of the camera queued for this instance: sets
+   * *frame_id; the frame is held until frame_release. HRC_E_NOT_FOUND if none is queued,
+   * HRC_E_PERMISSION if not subscribed. */
+  hrc_status (*next)(void* ctx, const char* camera_id, uint64_t* frame_id);
+  /* [any-thread] The same functions as hrc_host.frame_get / frame_release. */
+  hrc_status (*frame_get)(void* ctx, uint64_t frame_id, hrc_frame* out);
+  void (*frame_release)(void* ctx, uint64_t frame_id);
+  /* [any-thread] Fill *out (size set by the caller) with camera `camera_id`; the strings
+   * are host-owned, valid until destroy(). HRC_E_NOT_FOUND for an unknown camera. */
+  hrc_status (*camera)(void* ctx, const char* camera_id, hrc_camera_desc* out);
+  /* [any-thread] The id of camera number `index` (0, 1, ... in add_camera order), or NULL
+   * past the last: to list the cameras. Host-owned, valid until destroy(). */
+  const char* (*camera_at)(void* ctx, uint32_t index);
+} hrc_host_frames;
+
+/* Plugin side: HRC_EXT_FRAMES_SINK (optional). [core-thread] Frames of `camera_id` were
+ * queued to this instance since the last call: called on the core thread after the
+ * worlds' advance, before hrc.clock/1 advanced, once per camera with new frames. Take them
+ * with next() here or from the plugin's own thread. A streaming action may instead just
+ * call next() in advanced(t). */
+#define HRC_EXT_FRAMES_SINK "hrc.frames-sink/1"
+typedef struct hrc_plugin_frames_sink {
+  size_t size;
+  void (*frames_ready)(const hrc_plugin* self, const char* camera_id);
+} hrc_plugin_frames_sink;
 
 /* What hrc_plugin_entry returns: static data, valid while the library is loaded. */
 typedef struct hrc_plugin_descriptor {

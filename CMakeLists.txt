@@ -30,6 +30,7 @@ endif()
 
 add_subdirectory(api)
 add_subdirectory(store)
+add_subdirectory(cell)
 add_subdirectory(daemon)
 if(NOT HRC_CORE_ONLY)
   add_subdirectory(plugins)

@@ -11,9 +11,15 @@ actions:
   allocation.: hrc.allocation.hfsm
   motion.: sim.crusher
   speech.say: hrc.speech.console
+# The cell description (docs/cell.md): read once by hrcd, recorded in the run start and
+# served to the plugins through hrc.cell/1, so neither a plugin nor replay reads these files.
+description:
+  agents: [../agents/human.yaml, ../agents/panda.yaml]
+  objects: ../objects/crusher.yaml
+  tasks: crusher/tasks.yaml
 plugins:
   hrc.allocation.hfsm:
-    config_dir: ..          # config/: agents/, objects/, cells/crusher/tasks.yaml
+    config_dir: ..          # only under a host without hrc.cell/1 (docs/allocation.md)
     cell: crusher
     policy: greedy          # greedy | sequential | planned
     e_limit: 0.4

@@ -19,6 +19,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The description's share of the run start, whose record is at most 1 MiB (the log's
+// largest record, docs/log-format.md) beside the model and tasks texts.
+constexpr size_t kMaxDescriptionBytes = 512 * 1024;
+
 std::string Where(const std::string& file, const YAML::Node& n, const std::string& field) {
   int line = n.IsDefined() ? n.Mark().line + 1 : 0;
   return file + ":" + std::to_string(line < 0 ? 0 : line) + ": " + field;
@@ -163,7 +167,8 @@ Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& f
   }
   if (!root.IsMap()) return InvalidArgument(file + ":1: the cell file must be a YAML map");
   HRC_RETURN_IF_ERROR(CheckKeys(
-      file, root, "", {"name", "model", "actions", "plugins", "world", "worlds", "seeds"}));
+      file, root, "",
+      {"name", "model", "actions", "plugins", "world", "worlds", "seeds", "description"}));
   CellConfig c;
   c.file = fs::absolute(file).lexically_normal();
   c.name = root["name"] ? root["name"].as<std::string>() : fs::path(file).stem().string();
@@ -248,6 +253,23 @@ Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& f
       if (!v.ok()) return v.status();
       c.seeds[k] = *v;
     }
+  }
+  // The cell description (docs/cell.md): read here, once; the run start records it.
+  auto desc = hrc::cell::LoadFromCellFile(text, file, c.name);
+  if (!desc.ok()) return desc.status();
+  c.description = std::move(*desc);
+  c.description_json = hrc::cell::CanonicalJson(c.description);
+  if (c.description_json.size() > kMaxDescriptionBytes) {
+    std::string parts;
+    for (const auto& r : c.description.robots) {
+      parts += ", robot " + r.id + "'s URDF " + std::to_string(r.urdf_text.size()) + " bytes";
+    }
+    return InvalidArgument(Where(file, root["description"], "description") + ": its JSON form is " +
+                           std::to_string(c.description_json.size()) + " bytes" + parts +
+                           "; the run start holds at most " +
+                           std::to_string(kMaxDescriptionBytes) +
+                           " bytes of it (docs/cell.md): strip comments and unused links "
+                           "from the URDF files");
   }
   return c;
 }
@@ -572,7 +594,14 @@ nlohmann::json DaemonConfig::ToJson() const {
                {"actions", routes},
                {"plugins", cell.plugin_config},
                {"worlds", cell.world_plugins},
-               {"seeds", cell.seeds}};
+               {"seeds", cell.seeds},
+               {"description", nlohmann::json::parse(cell.description_json.empty()
+                                                         ? hrc::cell::CanonicalJson(cell.description)
+                                                         : cell.description_json)},
+               {"description_sha256", hrc::cell::Sha256Hex(
+                                          cell.description_json.empty()
+                                              ? hrc::cell::CanonicalJson(cell.description)
+                                              : cell.description_json)}};
   return j;
 }
 

@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cell/cell.h"
 #include "daemon/rpc/server.h"
 #include "hrc/status.hpp"
 
@@ -53,6 +54,12 @@ struct CellConfig {
   std::vector<std::string> world_plugins;
   // `seeds:` name -> seed, recorded in the run start. Default: {"world": 1}.
   std::map<std::string, uint64_t> seeds;
+  // `description:` the cell description (cell/cell.h, docs/cell.md: agents, objects, tasks,
+  // robots, scene, cameras), loaded once with the cell file. Its canonical JSON is
+  // recorded in the run start (config.cell.description, with description_sha256) and
+  // served to plugins through hrc.cell/1 (docs/plugins.md). Default: empty (no section).
+  hrc::cell::Description description;
+  std::string description_json;  // hrc::cell::CanonicalJson(description)
 
   // The plugin id routed for `action`, or nullopt.
   std::optional<std::string> RouteFor(const std::string& action) const;

@@ -130,6 +130,83 @@ TEST(AbiHeaders, Abi11FieldsAndExtensions) {
   p->destroy(p);
 }
 
+// hrc.frames/1 in the SDK: Host::Frames() needs the whole table, HeldFrame takes (next),
+// maps (frame_get) and releases exactly once (also when moved), gives back a frame it
+// could not map, and the SDK instance offers hrc.frames-sink/1 calling FramesReady.
+struct FakeFrames {
+  static inline std::vector<std::string> calls;
+  static inline uint8_t rgb[2 * 2 * 3] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  static inline uint16_t depth[4] = {100, 200, 300, 400};
+  static hrc_status Next(void*, const char* cam, uint64_t* id) {
+    calls.push_back(std::string("next ") + cam);
+    if (std::string(cam) != "head") return HRC_E_NOT_FOUND;
+    *id = 77;
+    return HRC_OK;
+  }
+  static hrc_status Get(void*, uint64_t id, hrc_frame* out) {
+    calls.push_back("get " + std::to_string(id));
+    if (id != 77 || out->size < sizeof(hrc_frame)) return HRC_E_NOT_FOUND;
+    out->frame_id = id;
+    out->width = out->height = 2;
+    out->rgb = rgb;
+    out->depth = depth;
+    out->rgb_stride = 6;
+    out->depth_stride = 4;
+    return HRC_OK;
+  }
+  static void Release(void*, uint64_t id) { calls.push_back("release " + std::to_string(id)); }
+};
+const void* FramesExt(void*, const char* id) {
+  static hrc_host_frames f = [] {
+    hrc_host_frames t{};
+    t.size = sizeof t;
+    t.next = &FakeFrames::Next;
+    t.frame_get = &FakeFrames::Get;
+    t.frame_release = &FakeFrames::Release;
+    return t;
+  }();
+  return std::string(id) == HRC_EXT_FRAMES ? &f : nullptr;
+}
+
+TEST(AbiHeaders, HeldFrameTakesMapsAndReleasesOnce) {
+  hrc_host h = FakeHost();
+  h.get_extension = &FramesExt;
+  hrc::sdk::Host sdk(&h);
+  ASSERT_NE(sdk.Frames(), nullptr);
+  FakeFrames::calls.clear();
+  {
+    hrc::sdk::HeldFrame f = hrc::sdk::HeldFrame::Next(sdk, "head");
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->frame_id, 77u);
+    EXPECT_EQ(f.Rgb(1, 1)[2], 12);
+    EXPECT_EQ(f.DepthMm(1, 0), 200);
+    hrc::sdk::HeldFrame g = std::move(f);
+    EXPECT_FALSE(f);
+    EXPECT_TRUE(g);
+  }
+  EXPECT_EQ(FakeFrames::calls, (std::vector<std::string>{"next head", "get 77", "release 77"}));
+  FakeFrames::calls.clear();
+  hrc::sdk::HeldFrame none = hrc::sdk::HeldFrame::Next(sdk, "wrist");
+  EXPECT_FALSE(none);
+  EXPECT_EQ(none.status(), HRC_E_NOT_FOUND);
+  hrc::sdk::HeldFrame bad = hrc::sdk::HeldFrame::Get(sdk, 5);  // not ours: given back
+  EXPECT_FALSE(bad);
+  EXPECT_EQ(FakeFrames::calls, (std::vector<std::string>{"next wrist", "get 5", "release 5"}));
+  // A host without the table (or a too-small one): no frames.
+  hrc_host plain = FakeHost();
+  EXPECT_EQ(hrc::sdk::Host(&plain).Frames(), nullptr);
+  EXPECT_EQ(hrc::sdk::HeldFrame::Next(hrc::sdk::Host(&plain), "head").status(), HRC_E_UNSUPPORTED);
+  // The SDK instance offers the frames sink.
+  const hrc_plugin* p = hrc_plugin_entry()->create(&h);
+  ASSERT_NE(p, nullptr);
+  const auto* sinkx =
+      static_cast<const hrc_plugin_frames_sink*>(p->get_extension(p, HRC_EXT_FRAMES_SINK));
+  ASSERT_NE(sinkx, nullptr);
+  EXPECT_EQ(sinkx->size, sizeof(hrc_plugin_frames_sink));
+  sinkx->frames_ready(p, "head");  // the default FramesReady: nothing
+  p->destroy(p);
+}
+
 TEST(AbiHeaders, JsonStringEscapes) {
   EXPECT_EQ(hrc::sdk::Host::JsonString("a\"b\\c\n\x01"), "\"a\\\"b\\\\c\\n\\u0001\"");
   EXPECT_EQ(hrc::sdk::Host::JsonString("h\xc3\xa9"), "\"h\xc3\xa9\"");

@@ -4,6 +4,16 @@
 
 #define XXH_STATIC_LINKING_ONLY  // XXH3_state_t on the stack
 #include <xxhash.h>
+// libxxhash's run-time x86 dispatch (AVX2 where the CPU has it, else SSE2): about 2.3x
+// faster on a 640x480 RGB-D frame here than the plain entry points (docs/performance.md).
+// The hash value is the same whichever code path computes it.
+#if defined(__x86_64__) || defined(__i386__)
+#define XXH_DISPATCH_DISABLE_REPLACE
+#include <xxh_x86dispatch.h>
+#define HRC_XXH3_UPDATE XXH3_64bits_update_dispatch
+#else
+#define HRC_XXH3_UPDATE XXH3_64bits_update
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -80,11 +90,11 @@ uint64_t FrameContentHash(const uint8_t* rgb, uint32_t rgb_stride, const uint16_
   auto rows = [&](const uint8_t* base, uint32_t stride, size_t row_bytes) {
     if (base == nullptr) return;
     if (stride == row_bytes) {
-      XXH3_64bits_update(&st, base, row_bytes * height);
+      HRC_XXH3_UPDATE(&st, base, row_bytes * height);
       return;
     }
     for (uint32_t y = 0; y < height; ++y)
-      XXH3_64bits_update(&st, base + size_t{stride} * y, row_bytes);
+      HRC_XXH3_UPDATE(&st, base + size_t{stride} * y, row_bytes);
   };
   rows(rgb, rgb_stride, size_t{width} * 3);
   rows(reinterpret_cast<const uint8_t*>(depth), depth_stride, size_t{width} * 2);
@@ -121,6 +131,9 @@ struct FrameService::Impl {
     uint64_t published = 0;
     hrc_vtime last_vtime = INT64_MIN;
     uint64_t ring_full = 0;
+    // Every drop of this camera since it was added, by subscriber and reason (kept when
+    // the subscriber goes): what daemon.status shows.
+    std::map<std::string, std::map<std::string, uint64_t>> drops;
     std::vector<std::unique_ptr<Sub>> subs;  // in subscribe order
   };
   struct Internal {
@@ -175,6 +188,7 @@ struct FrameService::Impl {
   }
   void CountDrop(Cam& c, Sub* s, const std::string& who, const char* reason, uint64_t frame_id) {
     if (s != nullptr) ++s->dropped[reason];
+    ++c.drops[who][reason];
     FrameDrop& d = pending_drops[{c.info.index, who, reason}];
     d.camera = c.info.id;
     d.subscriber = who;
@@ -766,13 +780,17 @@ nlohmann::json FrameService::StatusJson() const {
     size_t in_use = 0;
     for (const auto& sl : c->slots) in_use += sl.state != Impl::Slot::State::kFree ? 1 : 0;
     nlohmann::json subs = nlohmann::json::array();
-    uint64_t dropped = c->ring_full;
-    for (const auto& s : c->subs) {
-      nlohmann::json d = nlohmann::json::object();
-      for (const auto& [reason, n] : s->dropped) {
-        d[reason] = n;
+    uint64_t dropped = 0;
+    nlohmann::json drops = nlohmann::json::object();
+    for (const auto& [who, by] : c->drops) {
+      for (const auto& [reason, n] : by) {
+        drops[who][reason] = n;
         dropped += n;
       }
+    }
+    for (const auto& s : c->subs) {
+      nlohmann::json d = nlohmann::json::object();
+      for (const auto& [reason, n] : s->dropped) d[reason] = n;
       subs.push_back({{"name", s->name},
                       {"internal", s->internal},
                       {"subscribed", s->subscribed},
@@ -792,6 +810,7 @@ nlohmann::json FrameService::StatusJson() const {
                     {"slots_in_use", in_use},
                     {"ring_full", c->ring_full},
                     {"dropped", dropped},
+                    {"drops", drops},
                     {"subscribers", subs}});
   }
   return {{"ring_slots", options_.ring_slots},

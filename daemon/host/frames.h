@@ -191,8 +191,10 @@ class FrameService {
                                 std::chrono::milliseconds timeout);
   std::vector<FrameDrop> TakeDrops();
   // For daemon.status: {"ring_slots", "queue_depth", "mode", "cameras": [{id, producer,
-  // width, height, streams, published, slots_in_use, dropped, subscribers: [{name,
-  // taken, queued, held, dropped: {reason: n}}]}]}.
+  // width, height, streams, published, slots_in_use, ring_full, dropped (all drops of the
+  // camera), drops: {subscriber: {reason: n}} (since the camera was added, also of
+  // subscribers gone since), subscribers: [{name, internal, subscribed, taken, queued,
+  // held, dropped: {reason: n}}] (those subscribed or holding now)}]}.
   nlohmann::json StatusJson() const;
 
  private:

@@ -217,6 +217,14 @@ TEST(Frames, RealtimeDropsTheOldestUntakenFrame) {
   EXPECT_EQ(*fs.Next("slow", "a"), f2);
   EXPECT_EQ(*fs.Next("slow", "a"), f3);
   EXPECT_EQ(fs.StatusJson()["cameras"][0]["subscribers"][0]["dropped"]["queue_full"], 1);
+  // The count outlives the subscription (daemon.status after the consumer is done).
+  fs.Release("slow", f2);
+  fs.Release("slow", f3);
+  ASSERT_TRUE(fs.Unsubscribe("slow", "a").ok());
+  nlohmann::json st = fs.StatusJson()["cameras"][0];
+  EXPECT_TRUE(st["subscribers"].empty());
+  EXPECT_EQ(st["drops"]["slow"]["queue_full"], 1);
+  EXPECT_EQ(st["dropped"], 1);
 }
 
 TEST(Frames, RealtimeFullRingReclaimsTheOldestNobodyHolds) {

@@ -21,8 +21,10 @@
 //              "answers every request with its arguments")
 //
 // ABI 1.1 (docs/plugins.md, "ABI 1.1"): override Extension(id) to offer extensions (the
-// SDK itself offers HRC_EXT_CLOCK, calling Advanced); ask the host for one with
-// host().Extension<T>(id) (nullptr when it has none) or the helpers Info() and Wait().
+// SDK itself offers HRC_EXT_CLOCK, calling Advanced, and HRC_EXT_FRAMES_SINK, calling
+// FramesReady); ask the host for one with
+// host().Extension<T>(id) (nullptr when it has none) or the helpers Info(), Wait(),
+// CellDescription() and Frames() (with HeldFrame for camera frames, docs/plugins.md "Frames").
 // Optional per-library hooks and instance count, found on the class when declared:
 //   static hrc_status Init(const char* plugin_path);   // once per load, before any create
 //   static void Deinit();                              // once, after the last destroy
@@ -102,6 +104,27 @@ class Host {
     return s->wait(h_->ctx, id, until);
   }
 
+  // HRC_EXT_FRAMES (docs/plugins.md, "Frames"), or nullptr when the host lacks it. Call
+  // its functions with ctx() first; HeldFrame below takes and releases frames for you.
+  const hrc_host_frames* Frames() const {
+    const auto* f = Extension<hrc_host_frames>(HRC_EXT_FRAMES);
+    return f != nullptr && f->size >= sizeof(hrc_host_frames) ? f : nullptr;
+  }
+  // HRC_EXT_CELL (docs/plugins.md, "The cell description"): true, with the description's
+  // canonical JSON in *json (parse it with cell/cell.h's FromJsonText), when the host
+  // offers it; false from an older host, which leaves the plugin to read its own files.
+  bool CellDescription(std::string_view* json) const {
+    const auto* c = Extension<hrc_host_cell>(HRC_EXT_CELL);
+    constexpr size_t kEnd = offsetof(hrc_host_cell, description) + sizeof(void*);
+    if (c == nullptr || c->size < kEnd || c->description == nullptr) return false;
+    size_t len = 0;
+    const char* p = c->description(h_->ctx, &len);
+    if (p == nullptr) return false;
+    *json = std::string_view(p, len);
+    return true;
+  }
+  void* ctx() const { return h_->ctx; }
+
   // `s` as a JSON string literal, quotes included (UTF-8 passes through; control
   // characters, '"' and '\\' are escaped).
   static std::string JsonString(std::string_view s) {
@@ -141,6 +164,83 @@ class Host {
 
  private:
   const hrc_host* h_;  // not owned; outlives the instance
+};
+
+// A frame this instance holds (hrc.frames/1), released when the HeldFrame goes: take one
+// with Next (the oldest queued frame of a camera this instance subscribes to) or Get (by
+// id). Empty (false) when there is none, the host has no frames, or the id is not ours;
+// status() says why. Move-only; [any-thread] like the services it calls. Hold a frame only
+// while you read it: in virtual time the clock waits for its release (docs/plugins.md).
+class HeldFrame {
+ public:
+  HeldFrame() = default;
+  static HeldFrame Next(const Host& h, const char* camera_id) {
+    const hrc_host_frames* fr = h.Frames();
+    if (fr == nullptr) return Failed(HRC_E_UNSUPPORTED);
+    uint64_t id = 0;
+    hrc_status s = fr->next(h.ctx(), camera_id, &id);
+    if (s != HRC_OK) return Failed(s);
+    return Get(h, id);
+  }
+  static HeldFrame Get(const Host& h, uint64_t frame_id) {
+    HeldFrame f;
+    const hrc_host_frames* fr = h.Frames();
+    if (fr == nullptr) return Failed(HRC_E_UNSUPPORTED);
+    f.frame_ = hrc_frame{};
+    f.frame_.size = sizeof(hrc_frame);
+    hrc_status s = fr->frame_get(h.ctx(), frame_id, &f.frame_);
+    if (s != HRC_OK) {
+      fr->frame_release(h.ctx(), frame_id);  // taken by next(), not mapped: give it back
+      return Failed(s);
+    }
+    f.frames_ = fr;
+    f.ctx_ = h.ctx();
+    return f;
+  }
+  HeldFrame(HeldFrame&& o) noexcept { *this = static_cast<HeldFrame&&>(o); }
+  HeldFrame& operator=(HeldFrame&& o) noexcept {
+    if (this != &o) {
+      Release();
+      frames_ = o.frames_;
+      ctx_ = o.ctx_;
+      frame_ = o.frame_;
+      status_ = o.status_;
+      o.frames_ = nullptr;
+    }
+    return *this;
+  }
+  HeldFrame(const HeldFrame&) = delete;
+  HeldFrame& operator=(const HeldFrame&) = delete;
+  ~HeldFrame() { Release(); }
+
+  explicit operator bool() const { return frames_ != nullptr; }
+  hrc_status status() const { return status_; }
+  const hrc_frame& operator*() const { return frame_; }
+  const hrc_frame* operator->() const { return &frame_; }
+  // Pixel (x, y) of the rgb stream (3 bytes) and the depth in mm (0 = none).
+  const uint8_t* Rgb(uint32_t x, uint32_t y) const {
+    return frame_.rgb + size_t{frame_.rgb_stride} * y + size_t{x} * 3;
+  }
+  uint16_t DepthMm(uint32_t x, uint32_t y) const {
+    const auto* row =
+        reinterpret_cast<const uint8_t*>(frame_.depth) + size_t{frame_.depth_stride} * y;
+    return reinterpret_cast<const uint16_t*>(row)[x];
+  }
+  void Release() {
+    if (frames_ != nullptr) frames_->frame_release(ctx_, frame_.frame_id);
+    frames_ = nullptr;
+  }
+
+ private:
+  static HeldFrame Failed(hrc_status s) {
+    HeldFrame f;
+    f.status_ = s;
+    return f;
+  }
+  const hrc_host_frames* frames_ = nullptr;
+  void* ctx_ = nullptr;
+  hrc_frame frame_{};
+  hrc_status status_ = HRC_OK;
 };
 
 // One action request, borrowed for the duration of StartAction: copy what you keep.
@@ -187,6 +287,10 @@ class Plugin {
   // HRC_EXT_CLOCK: [core-thread] virtual time is now `t` and a request this instance
   // waits on (host().Wait) is due: complete it or wait again. Default: nothing.
   virtual void Advanced(hrc_vtime t) { (void)t; }
+  // HRC_EXT_FRAMES_SINK: [core-thread] frames of `camera_id` were queued to this instance
+  // (it subscribes): take them with HeldFrame::Next here or on your own thread. Called
+  // after the worlds' advance, before Advanced. Default: nothing.
+  virtual void FramesReady(std::string_view camera_id) { (void)camera_id; }
 
   const Host& host() const { return host_; }
 
@@ -216,6 +320,7 @@ struct Instance {
   hrc_plugin c;
   hrc_world world;
   hrc_plugin_clock clock;
+  hrc_plugin_frames_sink frames_sink;
   T* object;
 };
 
@@ -316,6 +421,15 @@ void Advanced(const hrc_plugin* p, hrc_vtime t) {
 }
 
 template <typename T>
+void FramesReady(const hrc_plugin* p, const char* camera_id) {
+  try {
+    Self<T>(p)->FramesReady(std::string_view(camera_id ? camera_id : ""));
+  } catch (...) {
+    LogException(Self<T>(p), "FramesReady");
+  }
+}
+
+template <typename T>
 const void* GetExtension(const hrc_plugin* p, const char* id) {
   if (id == nullptr) return nullptr;
   auto* inst = static_cast<Instance<T>*>(p->plugin_data);
@@ -326,6 +440,7 @@ const void* GetExtension(const hrc_plugin* p, const char* id) {
     return nullptr;
   }
   if (std::string_view(id) == HRC_EXT_CLOCK) return &inst->clock;
+  if (std::string_view(id) == HRC_EXT_FRAMES_SINK) return &inst->frames_sink;
   return nullptr;
 }
 
@@ -414,6 +529,8 @@ const hrc_plugin* Create(const hrc_host* host, bool is_world) {
   inst->world.resume = &Resume<T>;
   inst->clock.size = sizeof(hrc_plugin_clock);
   inst->clock.advanced = &Advanced<T>;
+  inst->frames_sink.size = sizeof(hrc_plugin_frames_sink);
+  inst->frames_sink.frames_ready = &FramesReady<T>;
   inst->c.size = sizeof(hrc_plugin);
   inst->c.plugin_data = inst;
   inst->c.start_action = &StartAction<T>;

@@ -9,7 +9,7 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 # ctl first: the other parts add their hrcctl subcommands to its target.
 add_subdirectory(ctl)
-foreach(part model host rpc core)
+foreach(part model host frames rpc core)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

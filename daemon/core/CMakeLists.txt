@@ -6,7 +6,7 @@ set(_core_libs hrc_api nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog
 set(_core_full FALSE)
 if(TARGET hrc_store AND TARGET hrc_model AND TARGET hrc_host AND TARGET hrc_rpc)
   set(_core_full TRUE)
-  list(APPEND _core_sources core.cc replay.cc)
+  list(APPEND _core_sources core.cc core_open.cc core_world.cc core_backend.cc replay.cc)
   list(APPEND _core_libs hrc_store hrc_model hrc_host hrc_rpc)
 endif()
 

@@ -1,5 +1,6 @@
 # daemon/host/ — the plugin host (lib hrc_host): dlopen, checks, worker pool, watchdog.
-add_library(hrc_host plugin_host.cc)
+add_library(hrc_host plugin_host.cc plugin_host_load.cc plugin_host_dispatch.cc
+            plugin_host_services.cc)
 hrc_defaults(hrc_host)
 target_include_directories(hrc_host PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hrc_host

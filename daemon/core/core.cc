@@ -41,8 +41,9 @@ void Core::Impl::Enqueue(Item it, bool from_core_thread) {
         n.input.source = it.input.source;
         n.notice = {{"kind", "refused"},
                     {"plugin", it.input.source},
-                    {"message", "the core's queue stayed full past propose_deadline_ms; "
-                                "this input was not recorded"},
+                    {"message",
+                     "the core's queue stayed full past propose_deadline_ms; "
+                     "this input was not recorded"},
                     {"detail", ToJson(it.input)},
                     {"vtime", it.input.vtime}};
         queue.push_back(std::move(n));
@@ -57,7 +58,8 @@ void Core::Impl::Enqueue(Item it, bool from_core_thread) {
 }
 
 // Appends records; returns the seq of the first. Waits until durable.
-Result<uint64_t> Core::Impl::AppendDurable(const std::vector<std::pair<uint16_t, std::string>>& recs) {
+Result<uint64_t> Core::Impl::AppendDurable(
+    const std::vector<std::pair<uint16_t, std::string>>& recs) {
   std::vector<store::Event> evs;
   int64_t wall = WallNs();
   for (const auto& [type, payload] : recs) {
@@ -71,8 +73,10 @@ Result<uint64_t> Core::Impl::AppendDurable(const std::vector<std::pair<uint16_t,
   HRC_RETURN_IF_ERROR(store->WaitDurable(*t));
   double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
   std::lock_guard<std::mutex> lock(pmu);
-  if (sync_us.size() < 1024) sync_us.push_back(us);
-  else sync_us[sync_pos++ % 1024] = us;
+  if (sync_us.size() < 1024)
+    sync_us.push_back(us);
+  else
+    sync_us[sync_pos++ % 1024] = us;
   return first;
 }
 
@@ -169,8 +173,7 @@ void Core::Impl::Release(Effects& e) {
     }
     auto st = host->Dispatch(a);
     if (!st.ok()) {
-      spdlog::error("core: dispatch of {} {} failed: {}", id.ToString(), a.action,
-                    st.ToString());
+      spdlog::error("core: dispatch of {} {} failed: {}", id.ToString(), a.action, st.ToString());
       std::lock_guard<std::mutex> lock(qmu);
       nonworld_in_flight.erase(id);
       Item it;
@@ -245,8 +248,8 @@ hrc::Status Core::Impl::FoldReady() {
   auto key = [](const Item& i) {
     const bool result = i.kind == Item::kInput && i.input.type == rt::kActionResult;
     return std::make_tuple(i.input.vtime, std::cref(i.input.source), result ? 1 : 0,
-                           result ? i.input.request.seq : 0,
-                           result ? i.input.request.index : 0u, i.arrival);
+                           result ? i.input.request.seq : 0, result ? i.input.request.index : 0u,
+                           i.arrival);
   };
   std::sort(ready.begin(), ready.end(),
             [&](const Item& a, const Item& b) { return key(a) < key(b); });
@@ -260,21 +263,23 @@ hrc::Status Core::Impl::FoldReady() {
   // An input that would not fit the log: a socket client gets the error, a plugin's
   // input is recorded as a discard record naming the sizes (nothing of it is folded).
   auto refuse = [&](Item& it, size_t bytes, const char* what) {
-    const std::string why = std::string("the ") + what + " encodes to " +
-                            std::to_string(bytes) + " bytes, above the log's " +
-                            std::to_string(kMaxPayload) + "-byte payload limit";
-    spdlog::error("core: refusing a {} from {}: {}", TypeName(it.input.type), it.input.source,
-                  why);
+    const std::string why = std::string("the ") + what + " encodes to " + std::to_string(bytes) +
+                            " bytes, above the log's " + std::to_string(kMaxPayload) +
+                            "-byte payload limit";
+    spdlog::error("core: refusing a {} from {}: {}", TypeName(it.input.type), it.input.source, why);
     if (it.done) {
       (*it.done)(InvalidArgument(MethodOf(it.input.type, it.input.name) + ": " + why +
                                  "; nothing was appended"));
       it.done.reset();
       return;
     }
-    json n = {{"kind", "refused"},         {"plugin", it.input.source},
+    json n = {{"kind", "refused"},
+              {"plugin", it.input.source},
               {"message", why + "; this input was not recorded"},
-              {"bytes", bytes},            {"limit", kMaxPayload},
-              {"detail", CutDetail(ToJson(it.input))}, {"vtime", it.input.vtime}};
+              {"bytes", bytes},
+              {"limit", kMaxPayload},
+              {"detail", CutDetail(ToJson(it.input))},
+              {"vtime", it.input.vtime}};
     recs.emplace_back(rt::kDiscard, Encode(n));
     ++next_seq;
   };
@@ -362,9 +367,8 @@ hrc::Status Core::Impl::FoldReady() {
       e.reply.reason = control_ignored;
     }
     if (!in.client_request_id.empty()) {
-      Remember(in.client_request_id,
-               {seq, e.reply.outcome == rpc::ControlReply::Outcome::kAccepted, e.reply.reason,
-                in.type, in.name, in.request_fingerprint});
+      Remember(in.client_request_id, {seq, e.reply.outcome == rpc::ControlReply::Outcome::kAccepted,
+                                      e.reply.reason, in.type, in.name, in.request_fingerprint});
     }
     Track(in, seq, s);
     if (it.control == "abort") {
@@ -484,7 +488,9 @@ hrc::Status Core::Run() {
   if (C.server) C.server->Stop();
   C.Drain();
   if (!C.ready.empty()) HRC_RETURN_IF_ERROR(C.FoldReady());
-  json sd = {{"reason", "signal"}, {"last_seq", C.store->last_seq()}, {"vtime", now_.load()},
+  json sd = {{"reason", "signal"},
+             {"last_seq", C.store->last_seq()},
+             {"vtime", now_.load()},
              {"wall_ns", WallNs()}};
   auto first = C.AppendDurable({{rt::kShutdown, Encode(sd)}});
   if (!first.ok() && C.ReadOnly()) {

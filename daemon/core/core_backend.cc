@@ -1,11 +1,10 @@
 // daemon/core/core_backend.cc — the core's rpc::Backend: status, the published state,
 // state.at, events, the model, plugins, subscriptions and the control methods
 // (docs/protocol.md).
-#include "daemon/core/core.h"
-
 #include <algorithm>
 #include <filesystem>
 
+#include "daemon/core/core.h"
 #include "daemon/core/core_internal.h"
 #include "daemon/model/digest.h"
 
@@ -19,10 +18,14 @@ std::string Fingerprint(const std::string& method, const json& params) {
 
 const char* ClassName(uint16_t type) {
   switch (ClassOf(type)) {
-    case RecordClass::kInput: return "input";
-    case RecordClass::kDerived: return "derived";
-    case RecordClass::kMeta: return "meta";
-    default: return "unknown";
+    case RecordClass::kInput:
+      return "input";
+    case RecordClass::kDerived:
+      return "derived";
+    case RecordClass::kMeta:
+      return "meta";
+    default:
+      return "unknown";
   }
 }
 
@@ -37,7 +40,6 @@ json EventJson(const store::Record& r) {
           {"wall_ns", r.wall_time_ns},
           {"payload", payload}};
 }
-
 
 // --- Backend --------------------------------------------------------------
 Result<json> Core::Status() {
@@ -67,8 +69,11 @@ Result<json> Core::Status() {
     v = C.sync_us;
   }
   std::sort(v.begin(), v.end());
-  auto pct = [&](double q) { return v.empty() ? 0.0 : v[std::min(v.size() - 1, size_t(q * v.size()))]; };
-  j["fsync_latency_us"] = {{"p50", pct(0.5)}, {"p99", pct(0.99)}, {"max", v.empty() ? 0.0 : v.back()}};
+  auto pct = [&](double q) {
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, size_t(q * v.size()))];
+  };
+  j["fsync_latency_us"] = {
+      {"p50", pct(0.5)}, {"p99", pct(0.99)}, {"max", v.empty() ? 0.0 : v.back()}};
   json plugins = json::array();
   for (const auto& p : C.host->List()) plugins.push_back(p.ToJson());
   j["plugins"] = plugins;
@@ -105,8 +110,9 @@ Result<rpc::JsonText> Core::StateAt(uint64_t seq) {
     auto more = r->Next(&first);
     if (!more.ok()) return more.status();
     if (!*more || first.type != rt::kRunStart) {
-      return NotFound("state.at seq 0: the log does not begin with a run_start record, so it "
-                      "names no model to take the initial state of");
+      return NotFound(
+          "state.at seq 0: the log does not begin with a run_start record, so it "
+          "names no model to take the initial state of");
     }
     auto p = Decode(first.payload, first.type, first.seq);
     if (!p.ok()) return p.status();
@@ -204,20 +210,27 @@ void Core::Control(rpc::ControlRequest req, rpc::ControlDone done) {
       if (!impl_->human_signals.count(it.input.name)) {
         std::string declared;
         for (const auto& n : impl_->human_signals) declared += (declared.empty() ? "" : ", ") + n;
-        (*it.done)(InvalidArgument("human.signal: the model declares no human signal '" +
-                                   it.input.name + "' (declared: " +
-                                   (declared.empty() ? "none" : declared) +
-                                   "); nothing was appended"));
+        (*it.done)(InvalidArgument(
+            "human.signal: the model declares no human signal '" + it.input.name +
+            "' (declared: " + (declared.empty() ? "none" : declared) + "); nothing was appended"));
         return;
       }
       it.input.args = req.params.contains("args") && req.params["args"].is_object()
                           ? req.params["args"]
                           : json::object();
       break;
-    case rpc::Method::kCellPause: it.control = "pause"; break;
-    case rpc::Method::kCellResume: it.control = "resume"; break;
-    case rpc::Method::kCellAbort: it.control = "abort"; break;
-    case rpc::Method::kRunNew: it.control = "run.new"; break;
+    case rpc::Method::kCellPause:
+      it.control = "pause";
+      break;
+    case rpc::Method::kCellResume:
+      it.control = "resume";
+      break;
+    case rpc::Method::kCellAbort:
+      it.control = "abort";
+      break;
+    case rpc::Method::kRunNew:
+      it.control = "run.new";
+      break;
     default:
       (*it.done)(InvalidArgument("not a control method"));
       return;
@@ -231,9 +244,9 @@ void Core::Control(rpc::ControlRequest req, rpc::ControlDone done) {
   if (const size_t bytes = InputBytes(it.input); bytes > kMaxPayload) {
     // Measured after canonical encoding: a line under the socket's limit can grow (1e15
     // is written 1000000000000000.0). Refused here, nothing appended (docs/protocol.md).
-    (*it.done)(InvalidArgument(MethodOf(it.input.type, it.input.name) +
-                               ": the input encodes to " + std::to_string(bytes) +
-                               " bytes, above the log's " + std::to_string(kMaxPayload) +
+    (*it.done)(InvalidArgument(MethodOf(it.input.type, it.input.name) + ": the input encodes to " +
+                               std::to_string(bytes) + " bytes, above the log's " +
+                               std::to_string(kMaxPayload) +
                                "-byte payload limit (max_payload_bytes); nothing was appended. "
                                "Send smaller args"));
     return;

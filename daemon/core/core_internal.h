@@ -37,7 +37,9 @@ constexpr size_t kDetailBytes = 4096;
 constexpr size_t kDedupRetention = 8192;
 
 // The encoded size of an input once the core has stamped it.
-inline size_t InputBytes(const InputEvent& in) { return Encode(ToJson(in)).size() + kAssignedSlack; }
+inline size_t InputBytes(const InputEvent& in) {
+  return Encode(ToJson(in)).size() + kAssignedSlack;
+}
 
 // A JSON value's text cut to kDetailBytes, for a discard record's "detail".
 inline json CutDetail(const json& j) {
@@ -53,15 +55,14 @@ inline std::string MethodOf(uint16_t type, const std::string& name) {
   return std::string(TypeName(type));
 }
 
-
 // One queued item.
 struct Item {
   enum Kind { kInput, kNotice, kSpeechDone } kind = kInput;
   InputEvent input;
-  json notice;                  // kNotice: discard record payload
+  json notice;                           // kNotice: discard record payload
   std::optional<rpc::ControlDone> done;  // socket control request
-  std::string control;          // "pause" | "resume" | "abort" | "run.new" | ""
-  uint64_t arrival = 0;         // enqueue order: the last tie-break only (see FoldReady)
+  std::string control;                   // "pause" | "resume" | "abort" | "run.new" | ""
+  uint64_t arrival = 0;                  // enqueue order: the last tie-break only (see FoldReady)
 };
 
 class Core::Impl {
@@ -109,13 +110,13 @@ class Core::Impl {
   // queue
   std::mutex qmu;
   std::condition_variable qcv;
-  std::deque<Item> queue;                 // guarded by qmu
+  std::deque<Item> queue;  // guarded by qmu
   // Per-source counters of the current run's folded inputs, from 0 at each run start and
   // restored from the log on resume, so a restart numbers on as an uninterrupted run
   // would. Core thread.
   std::map<std::string, uint64_t> counters;
-  uint64_t arrivals = 0;                     // enqueue order; qmu
-  bool stopping = false;                  // qmu
+  uint64_t arrivals = 0;                   // enqueue order; qmu
+  bool stopping = false;                   // qmu
   std::set<RequestId> messages_in_flight;  // qmu
   std::set<RequestId> nonworld_in_flight;  // qmu
   std::set<RequestId> expired;             // core-cancelled ids; qmu
@@ -151,10 +152,10 @@ class Core::Impl {
 
   // published (durable) view
   mutable std::mutex pmu;
-  rpc::JsonText published;  // pmu
-  uint64_t published_seq = 0;  // pmu
+  rpc::JsonText published;                                              // pmu
+  uint64_t published_seq = 0;                                           // pmu
   std::map<rpc::SubscriptionId, std::shared_ptr<rpc::EventSink>> subs;  // pmu
-  rpc::SubscriptionId next_sub = 1;  // pmu
+  rpc::SubscriptionId next_sub = 1;                                     // pmu
   std::vector<double> sync_us;  // ring of WaitDurable latencies; pmu
   size_t sync_pos = 0;          // pmu
 
@@ -192,7 +193,7 @@ class Core::Impl {
   RunStart MakeRunStart();
 
   hrc::Status NewRunRecords(std::vector<std::pair<uint16_t, std::string>>* recs,
-                       std::vector<Effects>* effects, uint64_t* next_seq);
+                            std::vector<Effects>* effects, uint64_t* next_seq);
 
   json CheckpointJson(uint64_t seq);
 

@@ -3,8 +3,6 @@
 // the run start or the resumption of the worlds and of in-flight requests; the run start
 // records; the snapshot and checkpoint writer (docs/architecture.md, docs/events.md
 // "Checkpoint").
-#include "daemon/core/core.h"
-
 #include <spdlog/spdlog.h>
 #include <sys/un.h>
 
@@ -12,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 
+#include "daemon/core/core.h"
 #include "daemon/core/core_internal.h"
 
 namespace hrc::core {
@@ -91,8 +90,11 @@ RunStart Core::Impl::MakeRunStart() {
   rs.plugins = json::array();
   if (host) {
     for (const auto& p : host->List()) {
-      rs.plugins.push_back({{"id", p.id}, {"version", p.version}, {"kind", p.kind},
-                            {"file", p.file}, {"sha256", p.sha256}});
+      rs.plugins.push_back({{"id", p.id},
+                            {"version", p.version},
+                            {"kind", p.kind},
+                            {"file", p.file},
+                            {"sha256", p.sha256}});
     }
   }
   rs.seeds = cfg.cell.seeds;
@@ -103,9 +105,9 @@ RunStart Core::Impl::MakeRunStart() {
 
 // Appends a run start (and its step) to `recs`.
 hrc::Status Core::Impl::NewRunRecords(std::vector<std::pair<uint16_t, std::string>>* recs,
-                     std::vector<Effects>* effects, uint64_t* next_seq) {
-  for (const auto& p : state.pending) Cancel({p.id.seq, p.id.index}, host::Outcome::kFailure,
-                                            "a new run began");
+                                      std::vector<Effects>* effects, uint64_t* next_seq) {
+  for (const auto& p : state.pending)
+    Cancel({p.id.seq, p.id.index}, host::Outcome::kFailure, "a new run began");
   RunStart rs = MakeRunStart();
   run = rs.run;
   run_start_seq = *next_seq;
@@ -221,11 +223,10 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
     const std::filesystem::path sp(config.socket_path);
     std::error_code ec;
     if (config.socket_path.size() >= sizeof(sockaddr_un{}.sun_path)) {
-      return InvalidArgument("socket.path " + config.socket_path + " is " +
-                             std::to_string(config.socket_path.size()) +
-                             " bytes; a Unix socket path must be under " +
-                             std::to_string(sizeof(sockaddr_un{}.sun_path)) +
-                             " bytes. Choose a shorter path");
+      return InvalidArgument(
+          "socket.path " + config.socket_path + " is " + std::to_string(config.socket_path.size()) +
+          " bytes; a Unix socket path must be under " +
+          std::to_string(sizeof(sockaddr_un{}.sun_path)) + " bytes. Choose a shorter path");
     }
     // The default socket lives in the data dir, which the store creates.
     const bool in_data_dir = std::filesystem::absolute(sp.parent_path(), ec).lexically_normal() ==
@@ -259,8 +260,7 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
     auto c = C.store->LatestSnapshot(CheckpointKey());
     if (c.ok() && c->has_value()) {
       json j = json::parse((*c)->bytes, nullptr, false);
-      if (j.is_object() && j.value("version", 0) == 1 &&
-          j.value("seq", uint64_t{0}) == (*c)->seq) {
+      if (j.is_object() && j.value("version", 0) == 1 && j.value("seq", uint64_t{0}) == (*c)->seq) {
         cp = std::move(j);
       } else {
         spdlog::warn("core: the checkpoint at seq {} does not decode; reading the whole log",
@@ -277,10 +277,10 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
     try {
       const json& j = *cp;
       for (const auto& e : j.at("dedup")) {
-        C.Remember(e.at(0).get<std::string>(),
-                   {e.at(1).get<uint64_t>(), e.at(2).get<bool>(), e.at(3).get<std::string>(),
-                    e.at(4).get<uint16_t>(), e.at(5).get<std::string>(),
-                    e.at(6).get<std::string>()});
+        C.Remember(
+            e.at(0).get<std::string>(),
+            {e.at(1).get<uint64_t>(), e.at(2).get<bool>(), e.at(3).get<std::string>(),
+             e.at(4).get<uint16_t>(), e.at(5).get<std::string>(), e.at(6).get<std::string>()});
       }
       if (j.at("run").get<uint64_t>() > 0) {
         RunStart rs;
@@ -359,10 +359,9 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
 
   if (last_rs && last_rs->model_hash != C.model_hash && !options.new_run) {
     return FailedPrecondition(
-        "the log in " + config.data_dir + " was recorded with model hash " +
-        last_rs->model_hash + " (run " + std::to_string(last_rs->run) + ", seq " +
-        std::to_string(C.run_start_seq) + ") but the cell configures " +
-        config.cell.model_path + " with hash " + C.model_hash +
+        "the log in " + config.data_dir + " was recorded with model hash " + last_rs->model_hash +
+        " (run " + std::to_string(last_rs->run) + ", seq " + std::to_string(C.run_start_seq) +
+        ") but the cell configures " + config.cell.model_path + " with hash " + C.model_hash +
         "; to begin a new run with the configured model start `hrcd --new-run` (or "
         "call run.new / `hrcctl run new` on a daemon running the recorded model)");
   }
@@ -390,8 +389,7 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
           C.requests_by_id = (*cp).at("requests").get<std::map<std::string, json>>();
           C.state = *s;
           from = read_from = scan_from;
-          spdlog::info("core: resuming from the checkpoint and snapshot at seq {}",
-                       (*snap)->seq);
+          spdlog::info("core: resuming from the checkpoint and snapshot at seq {}", (*snap)->seq);
         } catch (const json::exception& ex) {
           spdlog::warn("core: the checkpoint's run state does not decode ({})", ex.what());
           C.counters.clear();
@@ -528,8 +526,8 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
     if (!srv.ok()) return srv.status().Prefixed("starting the socket server");
     C.server = std::move(*srv);
   }
-  spdlog::info("core: run {} open at seq {}, vtime {} ns, model {}", C.run,
-               C.store->last_seq(), core->now_.load(), C.model_hash.substr(0, 12));
+  spdlog::info("core: run {} open at seq {}, vtime {} ns, model {}", C.run, C.store->last_seq(),
+               core->now_.load(), C.model_hash.substr(0, 12));
   return core;
 }
 

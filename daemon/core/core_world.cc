@@ -1,12 +1,11 @@
 // daemon/core/core_world.cc — what the plugin host brings the core (host::HostSink: proposals,
 // completions, notices), when a world cell is settled, the advance of virtual time and the
 // worlds' own events a restart gives back (docs/architecture.md, "The world protocol").
-#include "daemon/core/core.h"
-
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 
+#include "daemon/core/core.h"
 #include "daemon/core/core_internal.h"
 
 namespace hrc::core {
@@ -18,8 +17,11 @@ void Core::Impl::TrackInput(const InputEvent& e, uint64_t seq) {
   last_input_seq = seq;
   last_vtime = e.vtime;
   if (!IsWorld(e.source)) return;
-  json w = {{"type", std::string(TypeName(e.type))}, {"vtime", e.vtime},
-            {"name", e.name}, {"args", e.args}, {"source", e.source}};
+  json w = {{"type", std::string(TypeName(e.type))},
+            {"vtime", e.vtime},
+            {"name", e.name},
+            {"args", e.args},
+            {"source", e.source}};
   if (e.type == rt::kActionResult) {
     std::string id = e.request.ToString();
     w["request"] = id;
@@ -162,9 +164,8 @@ void Core::OnProposal(host::Proposal p) {
   it.input.source = p.source;
   it.input.vtime = p.vtime;
   it.input.name = p.payload.value("name", "");
-  it.input.args = p.payload.contains("args") && p.payload["args"].is_object()
-                      ? p.payload["args"]
-                      : json::object();
+  it.input.args = p.payload.contains("args") && p.payload["args"].is_object() ? p.payload["args"]
+                                                                              : json::object();
   if (it.input.name.empty()) {
     host::Notice n;
     n.kind = host::NoticeKind::kMalformed;
@@ -248,15 +249,15 @@ void Core::OnCompletion(host::Completion c) {
     it.kind = Item::kNotice;
     it.input.source = c.source;
     it.input.vtime = now_.load();
-    it.notice = {{"kind", host::NoticeKindName(host::NoticeKind::kFailed)},
-                 {"plugin", c.source},
-                 {"request", id.ToString()},
-                 {"message", "plugin '" + c.source + "' failed to say message " + id.ToString() +
-                                 " (" + c.action + "): " + error},
-                 {"detail", {{"action", c.action},
-                             {"outcome", host::OutcomeName(c.outcome)},
-                             {"result", c.result}}},
-                 {"vtime", now_.load()}};
+    it.notice = {
+        {"kind", host::NoticeKindName(host::NoticeKind::kFailed)},
+        {"plugin", c.source},
+        {"request", id.ToString()},
+        {"message", "plugin '" + c.source + "' failed to say message " + id.ToString() + " (" +
+                        c.action + "): " + error},
+        {"detail",
+         {{"action", c.action}, {"outcome", host::OutcomeName(c.outcome)}, {"result", c.result}}},
+        {"vtime", now_.load()}};
     impl_->Enqueue(std::move(it), false);
     done_in_flight();
     return;
@@ -309,11 +310,21 @@ void Core::OnHostNotice(host::Notice n) {
     const json& lv = n.detail.contains("level") ? n.detail["level"] : json();
     const int64_t level = lv.is_number_integer() ? lv.get<int64_t>() : HRC_LOG_INFO;
     switch (level) {
-      case HRC_LOG_TRACE: spdlog::trace("[{}] {}", n.plugin_id, n.message); break;
-      case HRC_LOG_DEBUG: spdlog::debug("[{}] {}", n.plugin_id, n.message); break;
-      case HRC_LOG_WARN: spdlog::warn("[{}] {}", n.plugin_id, n.message); break;
-      case HRC_LOG_ERROR: spdlog::error("[{}] {}", n.plugin_id, n.message); break;
-      default: spdlog::info("[{}] {}", n.plugin_id, n.message); break;
+      case HRC_LOG_TRACE:
+        spdlog::trace("[{}] {}", n.plugin_id, n.message);
+        break;
+      case HRC_LOG_DEBUG:
+        spdlog::debug("[{}] {}", n.plugin_id, n.message);
+        break;
+      case HRC_LOG_WARN:
+        spdlog::warn("[{}] {}", n.plugin_id, n.message);
+        break;
+      case HRC_LOG_ERROR:
+        spdlog::error("[{}] {}", n.plugin_id, n.message);
+        break;
+      default:
+        spdlog::info("[{}] {}", n.plugin_id, n.message);
+        break;
     }
     return;
   }
@@ -332,8 +343,11 @@ void Core::OnHostNotice(host::Notice n) {
   it.kind = Item::kNotice;
   it.input.source = n.plugin_id;
   it.input.vtime = now_.load();
-  it.notice = {{"kind", host::NoticeKindName(n.kind)}, {"plugin", n.plugin_id},
-               {"message", n.message}, {"detail", n.detail}, {"vtime", now_.load()}};
+  it.notice = {{"kind", host::NoticeKindName(n.kind)},
+               {"plugin", n.plugin_id},
+               {"message", n.message},
+               {"detail", n.detail},
+               {"vtime", now_.load()}};
   if (n.request) it.notice["request"] = n.request->ToString();
   impl_->Enqueue(std::move(it), false);
 }

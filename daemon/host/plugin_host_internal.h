@@ -51,7 +51,6 @@ inline const char* StatusName(hrc_status s) {
   return "unknown status";
 }
 
-
 class PluginHost::Impl {
  public:
   enum class Health { kOk, kUnhealthy, kDisabled };

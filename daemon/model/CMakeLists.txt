@@ -5,6 +5,10 @@ add_library(hrc_model STATIC
   yaml_tree.cc
   expr.cc
   loader.cc
+  loader_decls.cc
+  loader_states.cc
+  loader_ops.cc
+  loader_checks.cc
   step.cc
   export.cc
   explore.cc)

@@ -77,8 +77,8 @@ bool Loader::LoadTasks(const YNode& tf, std::string* text) {
   } else {
     std::ifstream f(path, std::ios::binary);
     if (!f) {
-      Error(tf, "cannot read tasks_file '" + path +
-                    "'; check the path (relative to the model file)");
+      Error(tf,
+            "cannot read tasks_file '" + path + "'; check the path (relative to the model file)");
       return false;
     }
     std::stringstream ss;
@@ -86,8 +86,7 @@ bool Loader::LoadTasks(const YNode& tf, std::string* text) {
     *text = ss.str();
   }
   if (std::string at = FirstInvalidUtf8(*text); !at.empty()) {
-    Error(tf,
-          "tasks_file " + path + ":" + at + ": this byte is not valid UTF-8; save it as UTF-8");
+    Error(tf, "tasks_file " + path + ":" + at + ": this byte is not valid UTF-8; save it as UTF-8");
     return false;
   }
   YNode root;
@@ -284,8 +283,8 @@ bool Loader::Expand(YNode* n, const TaskVars* task, const StepVars* step, int de
 
 void Loader::Compile(const YNode& root) {
   CheckKeys(root,
-            {"version", "model", "doc", "tasks_file", "domains", "descriptors", "inputs",
-             "actions", "initial", "states", "max_microsteps"},
+            {"version", "model", "doc", "tasks_file", "domains", "descriptors", "inputs", "actions",
+             "initial", "states", "max_microsteps"},
             "the model");
   if (Str(root.Find("version")) != "1") {
     const YNode* v = root.Find("version");
@@ -368,7 +367,6 @@ std::string FirstInvalidUtf8(std::string_view text) {
   }
   return "";
 }
-
 
 const std::string& TasksText(const Model& model) { return model.tasks_text; }
 const std::string& SourceHash(const Model& model) { return model.source_hash_hex; }

@@ -83,7 +83,7 @@ uint64_t Loader::DomainCount(const TypeInfo& t) {
 }
 
 void Loader::CheckPair(int32_t ia, int32_t ib, std::vector<int32_t>* values,
-               std::vector<int32_t>* fields) {
+                       std::vector<int32_t>* fields) {
   const Transition& a = m_->transitions[ia];
   const Transition& b = m_->transitions[ib];
   std::vector<Var> vars;
@@ -113,8 +113,7 @@ void Loader::CheckPair(int32_t ia, int32_t ib, std::vector<int32_t>* values,
       }
     }
     now_samples.assign(pts.begin(), pts.end());
-    vars.push_back(
-        {false, -1, {VType::kInt, -1, 0, static_cast<int32_t>(now_samples.size()) - 1}});
+    vars.push_back({false, -1, {VType::kInt, -1, 0, static_cast<int32_t>(now_samples.size()) - 1}});
   }
   for (Var& v : vars) {
     if (v.index < 0) continue;

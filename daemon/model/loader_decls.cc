@@ -56,7 +56,7 @@ bad:
 }
 
 bool Loader::CheckKeys(const YNode& n, std::initializer_list<std::string_view> allowed,
-               std::string_view what) {
+                       std::string_view what) {
   bool ok = true;
   for (const auto& [k, v] : n.map) {
     if (std::find(allowed.begin(), allowed.end(), k.scalar) == allowed.end()) {

@@ -137,15 +137,13 @@ class Loader {
 
   int32_t CompileText(const YNode& at, const std::string& text, int32_t event);
 
-  bool ArgsToJson(const YNode& n, int32_t event, nlohmann::json* out,
-                  std::vector<ArgsHole>* holes);
+  bool ArgsToJson(const YNode& n, int32_t event, nlohmann::json* out, std::vector<ArgsHole>* holes);
 
   static std::string Marker(size_t k) { return "\"\\u0001HOLE" + std::to_string(k) + "\\u0001\""; }
 
   bool CompileArgs(const YNode* n, int32_t event, ArgsTemplate* a);
 
-  int32_t Branch(const YNode* spec, TransKind kind, int32_t owner, int32_t action,
-                 const YNode& at);
+  int32_t Branch(const YNode* spec, TransKind kind, int32_t owner, int32_t action, const YNode& at);
 
   void CompileOps(const YNode& list, int32_t event, int32_t owner, std::vector<Op>* ops);
 

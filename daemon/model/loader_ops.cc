@@ -23,8 +23,8 @@ ExprScope Loader::Scope(int32_t event) {
   return sc;
 }
 
-bool Loader::CompileAt(const YNode& at, const std::string& text, int32_t event, const TypeInfo* expect,
-               Expr* out, const std::string& what) {
+bool Loader::CompileAt(const YNode& at, const std::string& text, int32_t event,
+                       const TypeInfo* expect, Expr* out, const std::string& what) {
   std::string err;
   int off = 0;
   if (!CompileExpr(text, Scope(event), expect, out, &err, &off)) {
@@ -83,7 +83,7 @@ int32_t Loader::CompileText(const YNode& at, const std::string& text, int32_t ev
 }
 
 bool Loader::ArgsToJson(const YNode& n, int32_t event, nlohmann::json* out,
-                std::vector<ArgsHole>* holes) {
+                        std::vector<ArgsHole>* holes) {
   if (n.is_map()) {
     *out = nlohmann::json::object();
     for (const auto& [k, v] : n.map) {
@@ -183,7 +183,7 @@ bool Loader::CompileArgs(const YNode* n, int32_t event, ArgsTemplate* a) {
 
 // A failure/timeout branch of an invoke: a transition from the owner.
 int32_t Loader::Branch(const YNode* spec, TransKind kind, int32_t owner, int32_t action,
-               const YNode& at) {
+                       const YNode& at) {
   Transition t;
   t.kind = kind;
   t.source = owner;
@@ -257,9 +257,8 @@ void Loader::CompileOps(const YNode& list, int32_t event, int32_t owner, std::ve
         const TypeInfo& dt = m_->descriptors[it->second].type;
         Op op{OpKind::kSet, it->second, {}};
         if (!CompileAt(v, v.scalar, event, &dt, &op.expr, "set " + k.scalar)) continue;
-        bool compatible =
-            op.expr.type.t == dt.t &&
-            (dt.t == VType::kInt || dt.t == VType::kBool || op.expr.type.domain == dt.domain);
+        bool compatible = op.expr.type.t == dt.t && (dt.t == VType::kInt || dt.t == VType::kBool ||
+                                                     op.expr.type.domain == dt.domain);
         if (!compatible) {
           Error(v, "set " + k.scalar + ": type error: the descriptor is " +
                        TypeName(m_->domains, dt) + " but the value is " +

@@ -167,6 +167,10 @@ HRC_GOLDEN_SIZE(hrc_host_frames, 104);
 HRC_GOLDEN(hrc_plugin_frames_sink, size, 0);
 HRC_GOLDEN(hrc_plugin_frames_sink, frames_ready, 8);
 HRC_GOLDEN_SIZE(hrc_plugin_frames_sink, 16);
+HRC_GOLDEN(hrc_host_cell, size, 0);
+HRC_GOLDEN(hrc_host_cell, description, 8);
+HRC_GOLDEN(hrc_host_cell, sha256, 16);
+HRC_GOLDEN_SIZE(hrc_host_cell, 24);
 #endif /* LP64 */
 
 #endif /* HRC_ABI_GOLDEN_OFFSETS_H_ */

@@ -197,7 +197,7 @@ typedef struct hrc_host {
   /* [any-thread] The host's extension `id` (NUL-terminated, "name/revision"), or NULL if
    * this host does not offer it. The pointer stays valid until destroy() returns. Pass
    * `ctx` to the extension's functions. Known: HRC_EXT_HOST_INFO, HRC_EXT_STREAMING,
-   * HRC_EXT_FRAMES. */
+   * HRC_EXT_FRAMES, HRC_EXT_CELL. */
   const void* (*get_extension)(void* ctx, const char* id);
 } hrc_host;
 
@@ -426,6 +426,25 @@ typedef struct hrc_plugin_frames_sink {
   size_t size;
   void (*frames_ready)(const hrc_plugin* self, const char* camera_id);
 } hrc_plugin_frames_sink;
+
+/* ---- The cell description: hrc.cell/1 (docs/plugins.md, "The cell description") -------
+ *
+ * Host side. The cell's description (docs/cell.md: agents, objects, locations, tasks,
+ * robots with their URDF text, scene primitives, cameras) as hrcd loaded it once from the
+ * cell file and recorded it in the run start: its canonical JSON, which a plugin parses
+ * with the cell library (cell/cell.h, hrc::cell::FromJsonText, linked statically). Under
+ * `hrcctl replay` the host serves the recorded bytes, so a plugin that takes its cell from
+ * here never reads a cell file. A host that does not offer this (NULL) is older: the
+ * plugin may then read its files itself. [any-thread]; the bytes are NUL-terminated, owned
+ * by the host, valid until destroy() returns. */
+#define HRC_EXT_CELL "hrc.cell/1"
+typedef struct hrc_host_cell {
+  size_t size;
+  /* The description's canonical JSON (an object, `*len` bytes). */
+  const char* (*description)(void* ctx, size_t* len);
+  /* Lower-case hex SHA-256 of those bytes (64 characters), as the run start records it. */
+  const char* (*sha256)(void* ctx);
+} hrc_host_cell;
 
 /* What hrc_plugin_entry returns: static data, valid while the library is loaded. */
 typedef struct hrc_plugin_descriptor {

@@ -16,7 +16,7 @@ hrc_defaults(hrc_model)
 target_include_directories(hrc_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hrc_model
   PUBLIC hrc_api nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp OpenSSL::Crypto)
+  PRIVATE hrc_cell yaml-cpp OpenSSL::Crypto)
 
 target_link_libraries(hrcctl PRIVATE hrc_model)
 

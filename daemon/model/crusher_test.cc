@@ -273,6 +273,41 @@ TEST(CrusherModel, LoadsFromRecordedTextsWithoutTheFiles) {
   EXPECT_NE(SourceHash(**e), SourceHash(*m));
 }
 
+// The tasks file is parsed by the cell part's one parser (cell/cell.h): its checks and its
+// file:line: field errors hold for the model too (docs/cell.md).
+TEST(CrusherModel, TheTasksFileGoesThroughTheCellPartsParser) {
+  auto m = Crusher();
+  ASSERT_TRUE(m);
+  std::ifstream f(SourceDir() + "/config/models/crusher_unit.yaml");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string tasks = TasksText(*m);
+  auto edit = [&](const std::string& from, const std::string& to) {
+    std::string t = tasks;
+    const size_t at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) t.replace(at, from.size(), to);
+    return LoadModelText(ss.str(), "m.yaml", "/", t);
+  };
+  auto unknown = edit("  branch: shaft\n", "  branch: shaft\n  colour: red\n");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.status().message().find("tasks[0].colour: unknown field"), std::string::npos)
+      << unknown.status().message();
+  auto duration = edit("duration_s: {human: 4.0, robot: 5.2}", "duration_s: {human: -4.0}");
+  ASSERT_FALSE(duration.ok());
+  EXPECT_NE(duration.status().message().find("(T1).duration_s.human: expected a positive duration"),
+            std::string::npos)
+      << duration.status().message();
+  // The model's own rule on top: a task comes after tasks listed before it.
+  auto order = edit("- id: T1\n", "- id: T1\n");
+  ASSERT_TRUE(order.ok()) << order.status().ToString();
+  auto later = edit("  after: []\n", "  after: [T19]\n");
+  ASSERT_FALSE(later.ok());
+  EXPECT_NE(later.status().message().find("task T1 comes after 'T19', which is not listed before it"),
+            std::string::npos)
+      << later.status().message();
+}
+
 TEST(CrusherModel, ScriptedAllocationCompletesAll28TasksInParallelBranches) {
   auto m = Crusher();
   ASSERT_TRUE(m);

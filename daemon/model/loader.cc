@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "cell/cell.h"
 #include "daemon/model/digest.h"
 #include "daemon/model/loader_internal.h"
 #include "daemon/model/model.h"
@@ -89,70 +90,54 @@ bool Loader::LoadTasks(const YNode& tf, std::string* text) {
     Error(tf, "tasks_file " + path + ":" + at + ": this byte is not valid UTF-8; save it as UTF-8");
     return false;
   }
-  YNode root;
-  std::string perr;
-  if (!ParseYaml(*text, &root, &perr)) {
-    Error(tf, "tasks_file " + path + ":" + perr);
+  // The one parser of tasks files (cell/cell.h, docs/cell.md): the allocation plugin and
+  // the cell description read the same fields with the same checks.
+  auto parsed = cell::ParseTasks(*text, path);
+  if (!parsed.ok()) {
+    Error(tf, "tasks_file " + parsed.status().message() + " (docs/allocation.md)");
     return false;
   }
-  const YNode* tasks = root.Find("tasks");
-  if (!tasks || !tasks->is_seq() || tasks->seq.empty()) {
+  if (parsed->tasks.empty()) {
     Error(tf, "tasks_file " + path + " has no tasks: list; see docs/allocation.md");
     return false;
   }
   std::set<std::string> ids;
   int index = 0;
-  for (const YNode& t : tasks->seq) {
+  for (const cell::TaskSpec& t : parsed->tasks) {
     TaskVars tv;
-    std::string id = Str(t.Find("id"));
-    if (id.empty() || !ids.insert(id).second) {
-      Error(tf, "tasks_file " + path + ":" + std::to_string(t.line) +
-                    ": a task without id or with a duplicate id '" + id + "'");
-      return false;
-    }
-    tv.vars["id"] = id;
-    tv.vars["name"] = Str(t.Find("name"));
-    tv.vars["branch"] = Str(t.Find("branch"));
-    tv.vars["instruction"] = Str(t.Find("instruction"));
-    std::string ho = Str(t.Find("human_only"));
-    tv.vars["human_only"] = ho == "true" ? "true" : "false";
+    tv.vars["id"] = t.id;
+    tv.vars["name"] = t.name;
+    tv.vars["branch"] = t.branch;
+    tv.vars["instruction"] = t.instruction;
+    tv.vars["human_only"] = t.human_only ? "true" : "false";
     tv.vars["index"] = std::to_string(++index);
-    if (const YNode* a = t.Find("after"); a && a->is_seq()) {
-      for (const YNode& p : a->seq) {
-        if (!ids.count(p.scalar)) {
-          Error(tf, "tasks_file " + path + ":" + std::to_string(p.line) + ": task " + id +
-                        " comes after '" + p.scalar +
-                        "', which is not listed before it; list tasks in a precedence order");
-          return false;
-        }
-        tv.after.push_back(p.scalar);
+    for (const std::string& p : t.after) {
+      if (!ids.count(p)) {
+        Error(tf, "tasks_file " + path + ":" + std::to_string(t.line) + ": task " + t.id +
+                      " comes after '" + p +
+                      "', which is not listed before it; list tasks in a precedence order");
+        return false;
       }
+      tv.after.push_back(p);
     }
-    if (const YNode* st = t.Find("subtasks"); st && st->is_seq()) {
-      for (const YNode& sub : st->seq) {
-        const YNode* el = sub.Find("elementary");
-        if (!el || !el->is_seq()) continue;
-        for (const YNode& e : el->seq) {
-          StepVars sv;
-          sv.vars["kind"] = Str(e.Find("kind"));
-          sv.vars["object"] = Str(e.Find("object"));
-          sv.vars["target"] = Str(e.Find("target"));
-          sv.vars["subtask"] = Str(sub.Find("name"));
-          sv.vars["index"] = std::to_string(tv.steps.size());
-          sv.vars["state"] = "s" + std::to_string(tv.steps.size()) + "_" + sv.vars["kind"];
-          tv.steps.push_back(std::move(sv));
-        }
+    ids.insert(t.id);
+    for (const cell::Subtask& sub : t.subtasks) {
+      for (const cell::Elementary& e : sub.elementary) {
+        StepVars sv;
+        sv.vars["kind"] = e.kind;
+        sv.vars["object"] = e.object;
+        sv.vars["target"] = e.target;
+        sv.vars["subtask"] = sub.name;
+        sv.vars["index"] = std::to_string(tv.steps.size());
+        sv.vars["state"] = "s" + std::to_string(tv.steps.size()) + "_" + sv.vars["kind"];
+        tv.steps.push_back(std::move(sv));
       }
     }
     for (size_t k = 0; k < tv.steps.size(); ++k) {
       tv.steps[k].vars["next"] =
           k + 1 < tv.steps.size() ? tv.steps[k + 1].vars["state"] : std::string("finished");
     }
-    if (tv.steps.empty()) {
-      Error(tf, "tasks_file " + path + ": task " + id + " has no elementary tasks");
-      return false;
-    }
-    tasks_.push_back(std::move(tv));
+    tasks_.push_back(std::move(tv));  // ParseTasks refuses a task without elementary tasks
   }
   return true;
 }

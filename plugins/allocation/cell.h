@@ -1,88 +1,34 @@
-// plugins/allocation/cell.h — the crusher-style cell as the allocator sees it: agent
-// information (paper 001 Table I), object information (Table II), target locations, and
-// the task file (Table IV: precedence, elementary tasks and their requirements, expected
-// durations, the worker's posture per task).
+// plugins/allocation/cell.h — the cell as the allocator sees it: the cell description's
+// agents (paper 001 Table I), objects (Table II), target locations and tasks (Table IV),
+// which live in the cell part (cell/cell.h, docs/cell.md), plus the allocator's own Eq. 4
+// workload model calibrated from the human agent. The value types are the cell part's,
+// under their old names here.
 //
-// Loaded from config/agents/*.yaml, config/objects/<cell>.yaml and
-// config/cells/<cell>/tasks.yaml (schema: docs/allocation.md). Plain values, copyable;
-// loading is the only I/O and returns errors as values naming the file and field.
+// Under hrcd the plugin takes the description from the host (hrc.cell/1) and builds this
+// with CellFromDescription; LoadCell reads the crusher file tree itself (an older host
+// without hrc.cell/1, the offline tools and tests). Errors are values naming the file,
+// line and field.
 #pragma once
 
-#include <array>
 #include <map>
-#include <optional>
 #include <string>
 #include <vector>
 
+#include "cell/cell.h"
 #include "hrc/status.hpp"
 
 namespace hrc::alloc {
 
-enum class AgentKind { kHuman, kRobot };
-const char* AgentKindName(AgentKind k);  // "human" | "robot"
-
-// Table I. Units in the names.
-struct AgentInfo {
-  std::string id;
-  AgentKind kind = AgentKind::kHuman;
-  std::array<double, 3> base_position_mm{};
-  double payload_kg = 0;
-  double precision_mm = 0;  // achievable placement precision: smaller is better
-  double reach_mm = 0;
-  double speed_mm_s = 0;
-  double force_min_n = 0, force_max_n = 0;
-  std::vector<std::string> gripper_types;
-  double gripping_force_n = 0;
-  std::vector<std::string> tools;
-};
-
-// Table II.
-struct ObjectInfo {
-  std::string id;
-  double weight_kg = 0;
-  std::array<double, 3> position_mm{};
-  std::array<double, 3> dimension_mm{};
-  std::vector<std::string> grasp_types;  // grippers that can hold it as it lies
-  int grasping_status = 0;               // 1 = grasped by some agent, 0 = free
-};
-
-struct Location {
-  std::string id;
-  std::array<double, 3> position_mm{};
-};
-
-// Requirements of one elementary task; an absent field is not checked.
-struct Requirements {
-  std::optional<double> payload_kg, precision_mm, reach_mm, force_n, gripping_force_n;
-  std::optional<std::string> gripper, tool;
-};
-
-struct Elementary {
-  std::string kind;    // move_to_object | grasp | move_to_target | release | screw | connect
-  std::string object;  // object id
-  std::string target;  // location id, may be empty
-  Requirements requires_;
-};
-
-struct Subtask {
-  std::string name;  // pick | place | screw | connect
-  std::vector<Elementary> elementary;
-};
-
-// Joint name -> angle in degrees (trunk, neck, shoulder_*, elbow_*, wrist_*).
-using JointAngles = std::map<std::string, double>;
-
-struct TaskSpec {
-  std::string id, name, branch;
-  std::vector<std::string> after;
-  bool human_only = false;
-  std::string human_only_reason;
-  std::vector<Subtask> subtasks;
-  std::string instruction;
-  std::optional<double> duration_human_s, duration_robot_s;  // nullopt: incapable
-  std::string ergonomics_profile;  // profile name, empty when given inline
-  JointAngles posture;             // resolved joint angles
-};
+using AgentKind = cell::AgentKind;
+using cell::AgentKindName;
+using AgentInfo = cell::AgentInfo;
+using ObjectInfo = cell::ObjectInfo;
+using Location = cell::Location;
+using Requirements = cell::Requirements;
+using Elementary = cell::Elementary;
+using Subtask = cell::Subtask;
+using JointAngles = cell::JointAngles;
+using TaskSpec = cell::TaskSpec;
 
 // Eq. 4 parameters: rest angles (REBA neutral posture) and stiffnesses per joint.
 struct WorkloadModel {
@@ -96,20 +42,23 @@ struct Cell {
   std::map<std::string, ObjectInfo> objects;
   std::map<std::string, Location> locations;
   std::vector<TaskSpec> tasks;  // in file order (T1..T28)
-  WorkloadModel workload;
+  WorkloadModel workload;       // calibrated from the human agent's workload: (or the default)
 
   const AgentInfo* FindAgent(const std::string& id) const;
   const TaskSpec* FindTask(const std::string& id) const;
 };
 
+// The allocator's view of a cell description: its agents, objects, locations and tasks,
+// and the workload model Calibrate()s from the first human agent's calibration
+// (DefaultCalibration() when it gives none).
+Cell CellFromDescription(const cell::Description& d);
+
 // Loads config/agents/<agent>.yaml for each agent id, config/objects/<cell>.yaml and
-// config/cells/<cell>/tasks.yaml under config_dir, plus the workload calibration in
-// config/agents/human.yaml. Checks every reference (precedence ids exist and form a
-// DAG, objects and locations exist, profiles exist).
+// config/cells/<cell>/tasks.yaml under config_dir (cell::LoadConfigTree).
 Result<Cell> LoadCell(const std::string& config_dir, const std::string& cell,
                       const std::vector<std::string>& agent_ids = {"human", "panda"});
 
-// Same, from YAML texts (tests, fuzzing). `source` names the texts in messages.
+// Same, from YAML texts (tests, fuzzing): cell::ParseTexts.
 Result<Cell> ParseCell(const std::string& cell, const std::vector<std::string>& agent_yaml,
                        const std::string& objects_yaml, const std::string& tasks_yaml);
 

@@ -1,15 +1,12 @@
 # sim/crusher/ — the crusher cell's world (hrc.world/1): hrc_crusher_sim (durations,
-# schedule, resume; pure) and the plugin sim_crusher.so (id sim.crusher). It reads the
-# cell through plugins/allocation's LoadCell, so it exists only when hrc_alloc does.
-if(NOT TARGET hrc_alloc)
-  return()
-endif()
+# schedule, resume; pure) and the plugin sim_crusher.so (id sim.crusher). It takes the cell
+# from the host's description (hrc.cell/1, docs/cell.md) and parses it with hrc_cell.
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(hrc_crusher_sim STATIC crusher.cc)
 hrc_defaults(hrc_crusher_sim)
 target_include_directories(hrc_crusher_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hrc_crusher_sim PUBLIC hrc_api hrc_alloc nlohmann_json::nlohmann_json)
+target_link_libraries(hrc_crusher_sim PUBLIC hrc_api hrc_cell nlohmann_json::nlohmann_json)
 
 if(COMMAND hrc_add_plugin)
   hrc_add_plugin(sim_crusher SOURCES crusher_world.cc LIBS hrc_crusher_sim)

@@ -179,12 +179,12 @@ int PostureAngle(uint64_t seed, std::string_view task, int64_t sample, std::stri
   return static_cast<int>(std::clamp<long long>(deg, wrist ? 0 : -180, 180));
 }
 
-Sim::Sim(alloc::Cell cell, SimConfig config) : cell_(std::move(cell)), config_(std::move(config)) {
+Sim::Sim(cell::Description cell, SimConfig config) : cell_(std::move(cell)), config_(std::move(config)) {
   ScheduleStart(0);
 }
 
 Result<int64_t> Sim::RobotStepNs(const std::string& task, size_t step) const {
-  const alloc::TaskSpec* t = cell_.FindTask(task);
+  const cell::TaskSpec* t = cell_.FindTask(task);
   if (t == nullptr) return NotFound("no task '" + task + "' in cell " + cell_.name);
   if (!t->duration_robot_s) {
     return FailedPrecondition("task " + task + " has no robot duration (the robot cannot do it)");
@@ -200,22 +200,22 @@ Result<int64_t> Sim::RobotStepNs(const std::string& task, size_t step) const {
 }
 
 Result<int64_t> Sim::HumanNs(const std::string& task) const {
-  const alloc::TaskSpec* t = cell_.FindTask(task);
+  const cell::TaskSpec* t = cell_.FindTask(task);
   if (t == nullptr) return NotFound("no task '" + task + "' in cell " + cell_.name);
   if (!t->duration_human_s) return FailedPrecondition("task " + task + " has no human duration");
   return ScaledNs(*t->duration_human_s, Factor(config_.seed, task, "human", config_.spread));
 }
 
 Result<json> Sim::PostureArgs(const std::string& task, int64_t sample) const {
-  const alloc::TaskSpec* t = cell_.FindTask(task);
+  const cell::TaskSpec* t = cell_.FindTask(task);
   if (t == nullptr) return NotFound("no task '" + task + "' in cell " + cell_.name);
   json args = {{"task", task}, {"sample", sample}};
   for (const char* joint : kJoints) {
     double profile = 0;
     if (auto a = t->posture.find(joint); a != t->posture.end()) {
       profile = a->second;
-    } else if (auto r = cell_.workload.rest_deg.find(joint); r != cell_.workload.rest_deg.end()) {
-      profile = r->second;
+    } else if (const cell::WorkloadCalibration* w = cell_.HumanWorkload()) {
+      if (auto r = w->rest_deg.find(joint); r != w->rest_deg.end()) profile = r->second;
     }
     args[joint] =
         PostureAngle(config_.seed, task, sample, joint, profile, config_.posture_noise_deg);
@@ -225,7 +225,7 @@ Result<json> Sim::PostureArgs(const std::string& task, int64_t sample) const {
 
 Result<size_t> Sim::FindStep(const std::string& task, const std::string& kind,
                              const std::string& object, const std::string& target) const {
-  const alloc::TaskSpec* t = cell_.FindTask(task);
+  const cell::TaskSpec* t = cell_.FindTask(task);
   if (t == nullptr) return NotFound("no task '" + task + "' in cell " + cell_.name);
   size_t k = 0;
   std::string steps;
@@ -405,7 +405,7 @@ void Sim::Begin(const std::string& task, int64_t t, std::vector<Act>* out) {
   p.event_type = "observation";
   p.payload = {{"name", kInstructedName},
                {"args", {{"task", task}, {"at_ns", t}, {"due_ns", t + *d}}}};
-  const alloc::TaskSpec* spec = cell_.FindTask(task);
+  const cell::TaskSpec* spec = cell_.FindTask(task);
   p.note = "worker starts " + task + " (" + (spec ? spec->name : "") +
            "), done at t=" + Seconds(t + *d) + " s";
   out->push_back(std::move(p));

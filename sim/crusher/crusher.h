@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "hrc/status.hpp"
-#include "plugins/allocation/cell.h"
+#include "cell/cell.h"
 
 namespace hrc::crusher {
 
@@ -85,7 +85,7 @@ struct Act {
 class Sim {
  public:
   // Schedules the start_signal at virtual time 0.
-  Sim(alloc::Cell cell, SimConfig config);
+  Sim(cell::Description cell, SimConfig config);
   Sim(const Sim&) = default;
   Sim& operator=(const Sim&) = default;
   Sim(Sim&&) = default;
@@ -136,7 +136,7 @@ class Sim {
   // issue time).
   void Resume(int64_t last_vtime, const nlohmann::json& own_events);
 
-  const alloc::Cell& cell() const { return cell_; }
+  const cell::Description& cell() const { return cell_; }
   const SimConfig& config() const { return config_; }
 
  private:
@@ -163,7 +163,7 @@ class Sim {
   // `t` is the record's vtime (used when it is in the started ms).
   void FromAllocationArgs(const nlohmann::json& args, int64_t t, std::vector<Act>* out);
 
-  alloc::Cell cell_;
+  cell::Description cell_;
   SimConfig config_;
   std::map<Key, Act> schedule_;
   std::map<std::string, int64_t> issued_;  // request id -> vtime of the step that issued it

@@ -21,14 +21,14 @@ std::string ConfigDir() {
 
 // Posture samples off unless asked for: the tests of the task_done schedule see only it.
 Sim MakeSim(double spread = 0.15, uint64_t seed = 1, int64_t posture_period_ns = 0) {
-  auto cell = alloc::LoadCell(ConfigDir(), "crusher");
+  auto cell = cell::LoadConfigTree(ConfigDir(), "crusher");
   EXPECT_TRUE(cell.ok()) << cell.status().ToString();
   SimConfig c;
   c.config_dir = ConfigDir();
   c.seed = seed;
   c.spread = spread;
   c.posture_period_ns = posture_period_ns;
-  return Sim(cell.ok() ? *cell : alloc::Cell{}, c);
+  return Sim(cell.ok() ? *cell : cell::Description{}, c);
 }
 
 json Step(int64_t vtime, json active, json requests = json::array()) {
@@ -371,7 +371,7 @@ TEST(CrusherPosture, SamplesEveryPeriodFromTheInstructionUntilBeforeTaskDone) {
   const auto& last = acts.back();
   EXPECT_EQ(last.second.payload["name"], kTaskDone);
   EXPECT_EQ(last.first, t0 + d);
-  const alloc::TaskSpec* spec = s.cell().FindTask("T12");
+  const cell::TaskSpec* spec = s.cell().FindTask("T12");
   ASSERT_NE(spec, nullptr);
   int64_t k = 0;
   for (size_t i = 0; i + 1 < acts.size(); ++i, ++k) {

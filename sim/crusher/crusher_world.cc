@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "hrc/plugin.hpp"
-#include "plugins/allocation/cell.h"
+#include "cell/cell.h"
 #include "sim/crusher/crusher.h"
 
 namespace {
@@ -36,19 +36,42 @@ using hrc::crusher::Act;
 using hrc::crusher::Sim;
 using nlohmann::json;
 
+// The cell: the host's description (hrc.cell/1: read once by hrcd and recorded in the run
+// start), or — only from an older host that offers no hrc.cell/1 — the crusher file tree
+// under the section's config_dir (sim/crusher/README.md).
+hrc::Result<hrc::cell::Description> LoadDescription(const hrc::sdk::Host& host,
+                                                    const hrc::crusher::SimConfig& c) {
+  std::string_view desc;
+  if (!host.CellDescription(&desc)) {
+    auto d = hrc::cell::LoadConfigTree(c.config_dir, c.cell);
+    if (!d.ok()) {
+      return d.status().Prefixed("sim.crusher: loading cell '" + c.cell + "' from config_dir " +
+                                 c.config_dir + " (a host without hrc.cell/1)");
+    }
+    return d;
+  }
+  auto d = hrc::cell::FromJsonText(desc);
+  if (!d.ok()) return d.status().Prefixed("sim.crusher: the host's cell description (hrc.cell/1)");
+  if (d->tasks.empty()) {
+    return hrc::FailedPrecondition(
+        "sim.crusher: the cell description has no tasks: give the cell file a description: "
+        "section with agents, objects and tasks (docs/cell.md)");
+  }
+  return d;
+}
+
 // nullopt for an empty section: the cell has no `plugins: sim.crusher:` (hrcd loads every
 // plugin of its plugin directories, so this world is also loaded in other cells).
-std::optional<Sim> MakeSim(std::string_view config_text) {
-  json cfg = json::parse(config_text, nullptr, false);
+std::optional<Sim> MakeSim(const hrc::sdk::Host& host) {
+  json cfg = json::parse(host.Config(), nullptr, false);
   if (cfg.is_discarded()) cfg = json::object();
   if (cfg.is_object() && cfg.empty()) return std::nullopt;
   auto c = hrc::crusher::ParseSimConfig(cfg);
   std::string error;
   if (!c.ok()) {
     error = c.status().message() + " (sim/crusher/README.md)";
-  } else if (auto cell = hrc::alloc::LoadCell(c->config_dir, c->cell); !cell.ok()) {
-    error = "sim.crusher: loading cell '" + c->cell + "' from config_dir " + c->config_dir + ": " +
-            cell.status().message();
+  } else if (auto cell = LoadDescription(host, *c); !cell.ok()) {
+    error = cell.status().message();
   } else {
     return Sim(std::move(*cell), *c);
   }
@@ -57,7 +80,7 @@ std::optional<Sim> MakeSim(std::string_view config_text) {
 
 class CrusherWorld final : public hrc::sdk::Plugin {
  public:
-  explicit CrusherWorld(const hrc_host* h) : Plugin(h), sim_(MakeSim(host().Config())) {
+  explicit CrusherWorld(const hrc_host* h) : Plugin(h), sim_(MakeSim(host())) {
     if (!sim_) return;  // not configured in this cell: idle, fails any request
     const std::string& o = sim_->config().output;
     out_ = o == "stdout" ? stdout : o == "stderr" ? stderr : nullptr;

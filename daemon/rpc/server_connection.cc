@@ -151,10 +151,10 @@ void Connection::StartLine() {
   line_timer_.expires_after(std::chrono::milliseconds(ms));
   line_timer_.async_wait([self = shared_from_this(), gen, ms](const asio::error_code& ec) {
     if (ec || gen != self->line_gen_ || !self->partial_) return;
-    self->CloseWithError(RpcError{kDeadlineExceeded,
-                                  "no complete request line within " + std::to_string(ms) +
-                                      " ms of its first byte (socket.line_timeout_ms); end each "
-                                      "request with \"\\n\"; closing the connection"});
+    self->CloseWithError(
+        RpcError{kDeadlineExceeded, "no complete request line within " + std::to_string(ms) +
+                                        " ms of its first byte (socket.line_timeout_ms); end each "
+                                        "request with \"\\n\"; closing the connection"});
   });
 }
 
@@ -219,9 +219,9 @@ void Connection::StartWrite() {
   std::vector<asio::const_buffer> bufs;
   bufs.reserve(wbatch_.size());
   for (const Out& o : wbatch_) bufs.push_back(asio::buffer(o.data));
-  asio::async_write(
-      socket_, bufs,
-      [self = shared_from_this()](const asio::error_code& ec, size_t) { self->WriteDone(ec); });
+  asio::async_write(socket_, bufs, [self = shared_from_this()](const asio::error_code& ec, size_t) {
+    self->WriteDone(ec);
+  });
 }
 
 void Connection::WriteDone(const asio::error_code& ec) {
@@ -254,9 +254,8 @@ bool Connection::MaybeClose() {
   {
     std::lock_guard lock(out_mu_);
     bool flushed = !writing_ && out_.empty();
-    close =
-        flushed &&
-        (dropping_ || (read_eof_ && inflight_ == 0 && subs_.empty() && pending_control_.empty()));
+    close = flushed && (dropping_ ||
+                        (read_eof_ && inflight_ == 0 && subs_.empty() && pending_control_.empty()));
   }
   if (close) DoClose();
   return close;

@@ -27,12 +27,12 @@ bool DedupCache::Begin(const std::string& key, const std::string& fingerprint, A
   Entry& e = it->second;
   if (e.fingerprint != fingerprint) {
     lock.unlock();
-    answer(CachedAnswer{true, "",
-                        RpcError{kInvalidParams, "request_id \"" + key +
-                                                     "\" was already used for a different "
-                                                     "request (" +
-                                                     e.fingerprint.substr(0, 200) +
-                                                     "); use a fresh request_id"}});
+    answer(CachedAnswer{
+        true, "",
+        RpcError{kInvalidParams, "request_id \"" + key +
+                                     "\" was already used for a different "
+                                     "request (" +
+                                     e.fingerprint.substr(0, 200) + "); use a fresh request_id"}});
     return false;
   }
   if (e.done) lru_.splice(lru_.begin(), lru_, e.lru);

@@ -90,7 +90,6 @@ struct ControlLane {
   bool closed = false;   // the connection is gone: nothing more is dispatched
 };
 
-
 // ---- shared state ---------------------------------------------------------------------------
 
 class Connection;

@@ -240,10 +240,10 @@ void Connection::Dispatch(const Request& r, const Answer& answer) {
     case Method::kEventsUnsubscribe: {
       auto it = subs_.find(r.subscription);
       if (it == subs_.end()) {
-        return answer(
-            CachedAnswer{true, "",
-                         RpcError{kNotFound, "no subscription " + std::to_string(r.subscription) +
-                                                 " on this connection"}});
+        return answer(CachedAnswer{
+            true, "",
+            RpcError{kNotFound,
+                     "no subscription " + std::to_string(r.subscription) + " on this connection"}});
       }
       std::shared_ptr<SubscriberSink> sink = it->second;
       sink->Close();
@@ -284,8 +284,7 @@ void Connection::Control(const Request& r, const Answer& answer) {
     }
     return answer(CachedAnswer{
         true, "",
-        RpcError{kPermissionDenied, std::string(r.info->name) +
-                                        " is a control method; peer uid " +
+        RpcError{kPermissionDenied, std::string(r.info->name) + " is a control method; peer uid " +
                                         std::to_string(peer_.uid) +
                                         " is not in socket.allowed_uids [" + allowed + "]"}});
   }
@@ -310,8 +309,7 @@ void Connection::Control(const Request& r, const Answer& answer) {
 }
 
 void Connection::Subscribe(const Request& r, const Answer& answer) {
-  auto sink =
-      std::make_shared<SubscriberSink>(weak_from_this(), shared_->options.subscriber_queue);
+  auto sink = std::make_shared<SubscriberSink>(weak_from_this(), shared_->options.subscriber_queue);
   Result<Subscription> sub = shared_->backend->Subscribe(sink);
   if (!sub.ok()) return answer(FromStatus(sub.status()));
   sink->set_id(sub->id);

@@ -6,6 +6,7 @@ add_library(hrc_store STATIC
   file_system.cc
   record.cc
   recovery.cc
+  scan.cc
   segment.cc
   snapshot.cc
   store.cc
@@ -22,7 +23,8 @@ if(HRC_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/crash_child.cc)
   hrc_defaults(store_crash_child)
   target_link_libraries(store_crash_child PRIVATE hrc_store)
 endif()
-foreach(t crc32c record segment recovery writer power_loss snapshot crash_loop hrcctl_log)
+foreach(t crc32c record segment recovery writer power_loss snapshot crash_loop hrcctl_log
+          scan)
   if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.cc)
     continue()
   endif()

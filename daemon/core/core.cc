@@ -16,6 +16,7 @@
 #include <tuple>
 
 #include "daemon/core/core_internal.h"
+#include "store/scan.h"
 
 namespace hrc::core {
 
@@ -90,15 +91,12 @@ void Core::Impl::Publish(uint64_t upto) {
     from = published_seq + 1;
   }
   if (from <= upto) {
-    auto rd = store->ReadFrom(from);
-    if (rd.ok()) {
-      store::Record r;
-      while (true) {
-        auto more = (*rd)->Next(&r);
-        if (!more.ok() || !*more || r.seq > upto) break;
-        events.push_back({r.seq, rpc::MakeJsonText(EventJson(r))});
-      }
-    }
+    // A read error ends the list: the subscribers are notified of what was read.
+    (void)store::ForEachRecord(*store, from, [&](const store::Record& r) {
+      if (r.seq > upto) return false;
+      events.push_back({r.seq, rpc::MakeJsonText(EventJson(r))});
+      return true;
+    });
   }
   std::lock_guard<std::mutex> lock(pmu);
   published = text;

@@ -7,6 +7,7 @@
 #include "daemon/core/core.h"
 #include "daemon/core/core_internal.h"
 #include "daemon/model/digest.h"
+#include "store/scan.h"
 
 namespace hrc::core {
 namespace {
@@ -144,15 +145,11 @@ Result<std::vector<rpc::Event>> Core::EventsRange(uint64_t from, uint64_t to, ui
   uint64_t durable = impl_->store->durable_seq();
   if (from == 0) from = 1;
   if (from > durable) return out;
-  auto rd = impl_->store->ReadFrom(from);
-  if (!rd.ok()) return rd.status();
-  store::Record r;
-  while (out.size() < limit) {
-    auto more = (*rd)->Next(&r);
-    if (!more.ok()) return more.status();
-    if (!*more || r.seq > to) break;
+  HRC_RETURN_IF_ERROR(store::ForEachRecord(*impl_->store, from, [&](const store::Record& r) {
+    if (out.size() >= limit || r.seq > to) return false;
     out.push_back({r.seq, rpc::MakeJsonText(EventJson(r))});
-  }
+    return out.size() < limit;
+  }));
   return out;
 }
 

@@ -1,6 +1,8 @@
 // daemon/core/replay.cc — Fold() and Replay(): see replay.h.
 #include "daemon/core/replay.h"
 
+#include "store/scan.h"
+
 namespace hrc::core {
 
 model::Input ToModelInput(const InputEvent& e, uint64_t seq) {
@@ -282,13 +284,9 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
 Result<ReplayReport> ReplayDir(const std::string& dir, const ReplayOptions& options) {
   store::Options so;
   so.dir = dir;
-  so.read_only = true;
-  auto st = store::Store::Open(so);
-  if (!st.ok()) return st.status().Prefixed("opening " + dir);
-  auto reader = (*st)->ReadFrom(1);
-  if (!reader.ok()) return reader.status();
-  store::Reader* rd = reader->get();
-  return Replay([rd](store::Record* r) { return rd->Next(r); }, options);
+  auto log = store::OpenReadOnly(so);
+  if (!log.ok()) return log.status();
+  return Replay([&](store::Record* r) { return log->Next(r); }, options);
 }
 
 }  // namespace hrc::core

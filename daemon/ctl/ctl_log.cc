@@ -18,6 +18,7 @@
 #include <string>
 
 #include "daemon/ctl/commands.h"
+#include "store/scan.h"
 #include "store/store.h"
 
 namespace hrc::ctl {
@@ -102,19 +103,8 @@ int Dump(const LogArgs& a) {
   }
   uint64_t from = a.from == 0 ? 1 : a.from;
   if ((*s)->last_seq() == 0 || from > (*s)->last_seq()) return kExitOk;
-  auto r = (*s)->ReadFrom(from);
-  if (!r.ok()) {
-    std::fprintf(stderr, "hrcctl log dump: %s\n", r.status().ToString().c_str());
-    return kExitUsage;
-  }
-  store::Record rec;
-  for (;;) {
-    auto more = (*r)->Next(&rec);
-    if (!more.ok()) {
-      std::fprintf(stderr, "hrcctl log dump: %s\n", more.status().ToString().c_str());
-      return kExitCheckFailed;
-    }
-    if (!*more || (a.to != 0 && rec.seq > a.to)) break;
+  Status read = store::ForEachRecord(**s, from, [&](const store::Record& rec) {
+    if (a.to != 0 && rec.seq > a.to) return false;
     bool is_json = false;
     nlohmann::json payload = PayloadJson(rec.payload, &is_json);
     if (a.json) {
@@ -128,6 +118,13 @@ int Dump(const LogArgs& a) {
       std::cout << " len=" << rec.payload.size() << " " << (is_json ? "" : "hex:")
                 << (is_json ? payload.dump() : payload.get<std::string>()) << "\n";
     }
+    return true;
+  });
+  if (!read.ok()) {
+    // Damage found while reading (the store checked the log at open: new damage) is a failed
+    // check, like a damaged log at open; anything else is how the command was called.
+    std::fprintf(stderr, "hrcctl log dump: %s\n", read.ToString().c_str());
+    return read.code() == Code::kDataLoss ? kExitCheckFailed : kExitUsage;
   }
   return kExitOk;
 }

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "plugins/allocation/adapter.h"
 #include "plugins/allocation/cell.h"
 #include "plugins/allocation/decide.h"
 #include "plugins/allocation/exact.h"
@@ -185,8 +186,229 @@ struct Agg {
 
 }  // namespace
 
+// --budget (docs/performance.md, "Allocation: the budget and the incumbent"): the planned
+// policy's default budget and the incumbent plan carried in the short form.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+double Pctile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+// The crusher model's loop on the short args (the plugin's path under hrcd): at each
+// instant every idle agent asks, human first; time moves to the next expected completion.
+double DriveShort(const AllocSetup& s, std::vector<double>* ms_per_request) {
+  const Instance& inst = s.instance;
+  struct T {
+    std::string status = "pending", by = "none";
+    int64_t started = 0, ended = 0;
+  };
+  std::vector<T> ts(inst.tasks.size());
+  auto dur = [&](std::size_t i, const std::string& who) {
+    const std::string& id = who == "human" ? s.human_id : s.robot_id;
+    for (std::size_t k = 0; k < inst.agents.size(); ++k)
+      if (inst.agents[k].id == id) return std::llround(*inst.tasks[i].duration[k] * 1000);
+    return 0ll;
+  };
+  int64_t now = 0;
+  for (int guard = 0; guard < 10000; ++guard) {
+    for (const char* agent : {"human", "robot"}) {
+      bool busy = false;
+      for (const auto& t : ts) busy = busy || t.status == agent;
+      if (busy) continue;
+      nlohmann::json a = {{"agent", agent},
+                          {"now", now},
+                          {"status", nlohmann::json::object()},
+                          {"by", nlohmann::json::object()},
+                          {"started", nlohmann::json::object()},
+                          {"ended", nlohmann::json::object()}};
+      for (std::size_t i = 0; i < ts.size(); ++i) {
+        const std::string& id = inst.tasks[i].id;
+        a["status"]["status_" + id] = ts[i].status;
+        a["by"]["by_" + id] = ts[i].by;
+        a["started"]["started_" + id] = ts[i].started;
+        a["ended"]["ended_" + id] = ts[i].ended;
+      }
+      auto t0 = Clock::now();
+      auto r = AllocateShort(s, a);
+      if (ms_per_request) ms_per_request->push_back(1e3 * Seconds(t0, Clock::now()));
+      if (!r.ok()) {
+        std::fprintf(stderr, "drive: %s\n", r.status().ToString().c_str());
+        std::exit(2);
+      }
+      if ((*r)["decision"] != "start") continue;
+      for (std::size_t i = 0; i < ts.size(); ++i)
+        if (inst.tasks[i].id == (*r)["task"]) ts[i] = {agent, agent, now, 0};
+    }
+    int64_t next = INT64_MAX;
+    for (std::size_t i = 0; i < ts.size(); ++i)
+      if (ts[i].status == "human" || ts[i].status == "robot")
+        next = std::min<int64_t>(next, ts[i].started + dur(i, ts[i].status));
+    if (next == INT64_MAX) break;
+    now = next;
+    for (std::size_t i = 0; i < ts.size(); ++i)
+      if ((ts[i].status == "human" || ts[i].status == "robot") &&
+          ts[i].started + dur(i, ts[i].status) == now)
+        ts[i].status = "done", ts[i].ended = now;
+  }
+  return static_cast<double>(now) / 1000.0;
+}
+
+int BudgetStudy() {
+  std::printf("# Planned: budget per decision and the incumbent plan (placements default %lld)\n",
+              static_cast<long long>(PlannerBudget{}.placements));
+  auto cell = LoadCell(std::string(HRC_SOURCE_DIR) + "/config", "crusher");
+  if (!cell.ok()) return 2;
+  // 1. Time per decision at the default budget: every recorded request of a planned run,
+  //    re-timed JSON in -> JSON out, beside greedy on the same requests.
+  std::printf(
+      "\n| instance | tasks | decisions | planned p50 ms | planned p99 ms | planned max ms |"
+      " planned CPU p50 ms | planned CPU p99 ms | greedy p50 ms | ratio p50 |"
+      " placements per decision |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::vector<std::pair<std::string, Instance>> timed;
+  for (double lim : {0.4, 0.25}) {
+    WorkloadParams wp;
+    wp.limit = lim;
+    Instance inst = *InstanceFromCell(*cell, wp);
+    char n[32];
+    std::snprintf(n, sizeof n, "crusher-EL%.2f", lim);
+    timed.push_back({n, inst});
+  }
+  for (int seed = 1; seed <= 2; ++seed) {
+    GeneratorParams g;
+    g.tasks = 100;
+    g.density = 0.3;
+    g.robot_slowdown = 1.5;
+    g.robot_incapable_share = 0.1;
+    g.seed = static_cast<uint64_t>(seed);
+    g.workload.limit = 10;
+    Instance inst = Generate(g);
+    timed.push_back({"gen100-d0.3-s" + std::to_string(seed), inst});
+  }
+  for (const auto& [name, inst] : timed) {
+    SimOptions o;
+    o.policy = Policy::kPlanned;
+    o.record = true;
+    auto r = Simulate(inst, o);
+    if (!r.ok()) return 2;
+    std::vector<double> pm, gm, cpu;
+    double placements = 0;
+    for (const auto& req : r->requests) {
+      auto t0 = Clock::now();
+      const double c0 = ThreadCpuMs();
+      auto d = DecideJson(req);
+      cpu.push_back(ThreadCpuMs() - c0);
+      pm.push_back(1e3 * Seconds(t0, Clock::now()));
+      if (d.ok()) placements += (*d)["reason"].value("placements", 0.0);
+      nlohmann::json g = req;
+      g["policy"] = "greedy";
+      t0 = Clock::now();
+      auto dg = DecideJson(g);
+      gm.push_back(1e3 * Seconds(t0, Clock::now()));
+      (void)dg;
+    }
+    std::printf("| %s | %zu | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.3f | %.0f | %.0f |\n",
+                name.c_str(), inst.tasks.size(), pm.size(), Pctile(pm, 0.5), Pctile(pm, 0.99),
+                Pctile(pm, 1.0), Pctile(cpu, 0.5), Pctile(cpu, 0.99), Pctile(gm, 0.5),
+                Pctile(pm, 0.5) / std::max(1e-9, Pctile(gm, 0.5)),
+                placements / std::max<double>(1, static_cast<double>(pm.size())));
+  }
+  // 2. The 28-task crusher: the default budget against 250x the old default's iterations.
+  std::printf(
+      "\n| instance | budget | first plan s | simulated run s | vs 250x |\n"
+      "|---|---|---|---|---|\n");
+  for (double lim : {0.25, 0.4}) {
+    WorkloadParams wp;
+    wp.limit = lim;
+    Instance inst = *InstanceFromCell(*cell, wp);
+    struct B {
+      const char* name;
+      PlannerBudget b;
+    };
+    PlannerBudget old_b;
+    old_b.iterations = 4000;
+    old_b.placements = 0;
+    PlannerBudget big = old_b;
+    big.iterations = 250 * 4000;
+    std::vector<B> bs = {{"old default: 4000 iterations", old_b},
+                         {"new default", PlannerBudget{}},
+                         {"250x: 1000000 iterations", big}};
+    std::vector<std::pair<double, double>> res;
+    for (const auto& b : bs) {
+      Request req = [&] {
+        Request q;
+        q.policy = Policy::kPlanned;
+        q.seed = 1;
+        q.workload = inst.workload;
+        for (const auto& ag : inst.agents) q.agents.push_back({ag.id, ag.kind, true, "", 0});
+        for (const auto& t : inst.tasks) {
+          RequestTask rt;
+          rt.id = t.id;
+          for (int pq : t.preds) rt.after.push_back(inst.tasks[pq].id);
+          rt.status = rt.after.empty() ? TaskStatus::kReady : TaskStatus::kBlocked;
+          rt.duration = t.duration;
+          rt.energy = t.energy;
+          q.tasks.push_back(rt);
+        }
+        q.budget = b.b;
+        return q;
+      }();
+      auto d = Decide(req);
+      SimOptions o;
+      o.policy = Policy::kPlanned;
+      o.budget = b.b;
+      auto r = Simulate(inst, o);
+      res.push_back({d.ok() ? d->predicted_makespan_s : 0, r.ok() ? r->makespan_s : 0});
+    }
+    for (std::size_t k = 0; k < bs.size(); ++k)
+      std::printf("| crusher-EL%.2f | %s | %.1f | %.1f | %+.1f%% |\n", lim, bs[k].name,
+                  res[k].first, res[k].second, Gap(res[k].second, res.back().second));
+  }
+  // 3. Offline (the simulator passes each decision's plan on) against the short form under
+  //    the plugin's path, with and without the incumbent, at the old and the new default.
+  std::printf(
+      "\n| instance | budget | offline (simulator) s | short form, incumbent carried s |"
+      " short form, each re-plan from scratch s | requests | p99 ms per request "
+      "(carried) |\n|---|---|---|---|---|---|---|\n");
+  for (double lim : {0.4, 0.25})
+    for (int nb = 0; nb < 2; ++nb) {
+      WorkloadParams wp;
+      wp.limit = lim;
+      Instance inst = *InstanceFromCell(*cell, wp);
+      PlannerBudget b;
+      if (nb == 0) b.iterations = 4000, b.placements = 0;
+      SimOptions o;
+      o.policy = Policy::kPlanned;
+      o.budget = b;
+      auto off = Simulate(inst, o);
+      double drive[2];
+      std::vector<double> ms;
+      for (int carry = 1; carry >= 0; --carry) {
+        auto s = SetupFromInstance(
+            inst, {{"policy", "planned"},
+                   {"e_limit", lim},
+                   {"learn_durations", false},
+                   {"carry_incumbent", carry == 1},
+                   {"budget", {{"iterations", b.iterations}, {"placements", b.placements}}}});
+        if (!s.ok()) return 2;
+        drive[carry] = DriveShort(*s, carry ? &ms : nullptr);
+      }
+      std::printf("| crusher-EL%.2f | %s | %.1f | %.1f | %.1f | %zu | %.1f |\n", lim,
+                  nb == 0 ? "old default (4000 iterations)" : "new default",
+                  off.ok() ? off->makespan_s : 0, drive[1], drive[0], ms.size(), Pctile(ms, 0.99));
+    }
+  return 0;
+}
+
 int main(int argc, char** argv) {
   Args a;
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--budget") return BudgetStudy();
   for (int i = 1; i < argc; ++i) {
     std::string s = argv[i];
     if (s == "--quick")

@@ -6,8 +6,8 @@ add_executable(hrcctl hrcctl.cc)
 hrc_defaults(hrcctl)
 target_link_libraries(hrcctl PRIVATE hrc_api CLI11::CLI11)
 target_include_directories(hrcctl PRIVATE ${PROJECT_SOURCE_DIR})
-# ctl_alloc.cc is added by plugins/allocation/ (its library is not part of the core,
-# so an HRC_CORE_ONLY build has no `capability`/`gantt`/`workload` commands).
+# hrcctl links no plugin code: the allocation commands are hrc-alloc's
+# (plugins/allocation/hrc_alloc_main.cc).
 foreach(part log model socket replay)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ctl_${part}.cc)
     target_sources(hrcctl PRIVATE ctl_${part}.cc)

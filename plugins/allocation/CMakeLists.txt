@@ -6,7 +6,7 @@ find_package(yaml-cpp REQUIRED)
 
 add_library(hrc_alloc STATIC
   adapter.cc capability.cc cell.cc charts.cc decide.cc duration.cc exact.cc greedy_rule.cc
-  instance.cc planner.cc sim.cc workload.cc)
+  instance.cc instance_file.cc planner.cc sim.cc workload.cc)
 hrc_defaults(hrc_alloc)
 target_include_directories(hrc_alloc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hrc_alloc PUBLIC hrc_api nlohmann_json::nlohmann_json yaml-cpp)
@@ -17,16 +17,17 @@ if(COMMAND hrc_add_plugin)
   hrc_defaults(hrc_allocation)
 endif()
 
-# hrcctl capability | allocate | gantt | workload | why | allocation summary
-# (daemon/ctl/ctl_alloc.cc; it reads logs and registers replay's re-run, so it needs the
-# whole core, which a full build has: hrcd is its marker).
-if(TARGET hrcctl AND TARGET hrcd)
-  target_sources(hrcctl PRIVATE ${PROJECT_SOURCE_DIR}/daemon/ctl/ctl_alloc.cc)
-  target_link_libraries(hrcctl PRIVATE hrc_alloc)
-endif()
+# hrc-alloc: the offline allocation commands (run INSTANCE, capability, allocate, gantt,
+# workload, why, summary; docs/allocation.md). Plugin code stays out of hrcctl: hrc-alloc
+# reads a daemon's log by running hrcctl (log dump, replay --until, status).
+find_package(CLI11 REQUIRED)
+add_executable(hrc-alloc hrc_alloc_main.cc)
+hrc_defaults(hrc-alloc)
+target_link_libraries(hrc-alloc PRIVATE hrc_alloc CLI11::CLI11)
+install(TARGETS hrc-alloc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 set(_alloc_tests)
-foreach(t adapter capability workload decide planner sim)
+foreach(t adapter capability workload decide planner sim instance_file incumbent)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.cc)
     list(APPEND _alloc_tests ${t}_test.cc)
   endif()

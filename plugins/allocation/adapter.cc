@@ -42,13 +42,15 @@ namespace {
 Status ApplyConfig(const json& c, AllocSetup* out, WorkloadParams* wout) {
   if (!c.is_object()) return InvalidArgument(std::string(kWhere) + ": expected a map");
   static const std::set<std::string> kKeys = {
-      "cell_dir",      "config_dir", "cell",        "agents", "policy", "e_limit",
-      "recovery_rate", "excess_cap", "rest_energy", "seed",   "budget", "learn_durations"};
+      "cell_dir", "config_dir",      "cell",           "agents",      "policy",
+      "e_limit",  "recovery_rate",   "excess_cap",     "rest_energy", "seed",
+      "budget",   "learn_durations", "carry_incumbent"};
   for (auto it = c.begin(); it != c.end(); ++it)
     if (!kKeys.count(it.key()))
       return BadConfig(it.key(),
                        "unknown key (known: config_dir, cell, agents, policy, e_limit, "
-                       "recovery_rate, excess_cap, rest_energy, seed, budget, learn_durations)");
+                       "recovery_rate, excess_cap, rest_energy, seed, budget, learn_durations, "
+                       "carry_incumbent)");
   AllocSetup& s = *out;
   if (c.contains("policy")) {
     if (!c["policy"].is_string())
@@ -79,9 +81,20 @@ Status ApplyConfig(const json& c, AllocSetup* out, WorkloadParams* wout) {
       return BadConfig("learn_durations", "expected true or false");
     s.learn_durations = c["learn_durations"].get<bool>();
   }
+  if (c.contains("carry_incumbent")) {
+    if (!c["carry_incumbent"].is_boolean())
+      return BadConfig("carry_incumbent", "expected true or false");
+    s.carry_incumbent = c["carry_incumbent"].get<bool>();
+  }
   if (c.contains("budget")) {
     const json& b = c["budget"];
-    if (!b.is_object()) return BadConfig("budget", "expected {iterations, kick_after, kick_size}");
+    if (!b.is_object())
+      return BadConfig("budget", "expected {iterations, kick_after, kick_size, placements}");
+    for (auto it = b.begin(); it != b.end(); ++it)
+      if (it.key() != "iterations" && it.key() != "kick_after" && it.key() != "kick_size" &&
+          it.key() != "placements")
+        return BadConfig("budget." + it.key(),
+                         "unknown key (known: iterations, kick_after, kick_size, placements)");
     for (auto [key, field, lo, hi] : {std::tuple{"iterations", &s.budget.iterations, 0, 10'000'000},
                                       std::tuple{"kick_after", &s.budget.kick_after, 1, 10'000'000},
                                       std::tuple{"kick_size", &s.budget.kick_size, 0, 1000}}) {
@@ -91,6 +104,13 @@ Status ApplyConfig(const json& c, AllocSetup* out, WorkloadParams* wout) {
             std::string("budget.") + key,
             "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
       *field = static_cast<int>(b[key].get<int64_t>());
+    }
+    if (b.contains("placements")) {
+      if (!b["placements"].is_number_integer() || b["placements"].get<int64_t>() < 0 ||
+          b["placements"].get<int64_t>() > 1'000'000'000'000)
+        return BadConfig("budget.placements",
+                         "expected an integer in [0, 1000000000000] (0: no limit)");
+      s.budget.placements = b["placements"].get<int64_t>();
     }
   }
   return Status::Ok();
@@ -492,12 +512,168 @@ Result<Request> RequestFrom(const AllocSetup& s, const ShortArgs& a, const Durat
 
 }  // namespace
 
+ShortArgs Truncate(const ShortArgs& a, int64_t tau) {
+  ShortArgs t;
+  t.agent = a.agent;
+  t.now_ms = tau;
+  for (const ShortTask& x : a.tasks) {
+    ShortTask y;
+    if (x.status == "done" && x.ended_ms <= tau) {
+      y = x;
+    } else if (x.status != "pending" && x.by != "none" && x.started_ms < tau) {
+      y.status = x.by;  // running at tau on the agent that took it
+      y.by = x.by;
+      y.started_ms = x.started_ms;
+    } else {
+      y.status = "pending";
+      y.by = "none";
+    }
+    t.tasks.push_back(y);
+  }
+  return t;
+}
+
+std::optional<Plan> RestrictPlan(const Plan& plan, const Request& r) {
+  std::map<std::string, int> open;  // not running: ready or blocked
+  std::map<std::string, int> agent;
+  for (std::size_t a = 0; a < r.agents.size(); ++a) agent[r.agents[a].id] = static_cast<int>(a);
+  for (std::size_t i = 0; i < r.tasks.size(); ++i)
+    if (r.tasks[i].status != TaskStatus::kRunning) open[r.tasks[i].id] = static_cast<int>(i);
+  Plan out;
+  std::set<std::string> seen;
+  for (std::size_t k = 0; k < plan.order.size() && k < plan.agent.size(); ++k) {
+    auto t = open.find(plan.order[k]);
+    if (t == open.end() || !seen.insert(plan.order[k]).second) continue;
+    auto a = agent.find(plan.agent[k]);
+    if (a == agent.end() || !r.tasks[t->second].duration[a->second]) return std::nullopt;
+    out.order.push_back(plan.order[k]);
+    out.agent.push_back(plan.agent[k]);
+  }
+  if (out.order.size() != open.size()) return std::nullopt;
+  return out;
+}
+
+namespace {
+
+// The state a chain plan was made in, as a key: the instant and every task's fields.
+std::string Fingerprint(const ShortArgs& t) {
+  std::string k = std::to_string(t.now_ms);
+  for (const auto& x : t.tasks)
+    k += ";" + x.status + "," + x.by + "," + std::to_string(x.started_ms) + "," +
+         std::to_string(x.ended_ms) + "," + std::to_string(x.esum_uj) + "," +
+         std::to_string(x.esamples);
+  return k;
+}
+
+// The request for parsed args with the duration model they imply.
+Result<Request> RequestAt(const AllocSetup& s, const ShortArgs& a) {
+  auto dm = LearnDurations(s, a, nullptr);
+  if (!dm.ok()) return dm.status();
+  return RequestFrom(s, a, *dm);
+}
+
+// A decision's full plan: the tasks it starts now, then its plan of the rest.
+Plan FullPlan(const Decision& d) {
+  Plan p;
+  for (const auto& st : d.starts) {
+    p.order.push_back(st.task);
+    p.agent.push_back(st.agent);
+  }
+  if (d.plan) {
+    p.order.insert(p.order.end(), d.plan->order.begin(), d.plan->order.end());
+    p.agent.insert(p.agent.end(), d.plan->agent.begin(), d.plan->agent.end());
+  }
+  return p;
+}
+
+constexpr std::size_t kMemoCap = 4096;  // chain plans kept; then the memo starts afresh
+
+}  // namespace
+
+std::optional<ChainStep> ChainPlan(const AllocSetup& s, const ShortArgs& a) {
+  if (s.policy != Policy::kPlanned || !s.carry_incumbent) return std::nullopt;
+  std::set<int64_t> at = {a.now_ms};
+  bool taken = false;
+  for (const auto& x : a.tasks) {
+    taken = taken || x.status != "pending";
+    if (x.status == "done" && x.by != "none" && x.ended_ms <= a.now_ms) at.insert(x.ended_ms);
+  }
+  const int64_t origin = OriginMs(a);
+  if (taken) at.insert(origin);
+  std::vector<ShortArgs> states;
+  std::vector<std::string> keys;
+  for (int64_t tau : at) {
+    if (taken && tau < origin) continue;
+    states.push_back(Truncate(a, tau));
+    keys.push_back(Fingerprint(states.back()));
+  }
+  // The latest plan already made, then the instants after it in order.
+  std::optional<ChainStep> prev;
+  std::size_t from = 0;
+  {
+    std::lock_guard<std::mutex> lock(s.memo->mu);
+    for (std::size_t j = keys.size(); j-- > 0;) {
+      auto it = s.memo->plans.find(keys[j]);
+      if (it != s.memo->plans.end()) {
+        prev = it->second;
+        from = j + 1;
+        break;
+      }
+    }
+  }
+  for (std::size_t j = from; j < states.size(); ++j) {
+    auto r = RequestAt(s, states[j]);
+    if (!r.ok()) return std::nullopt;  // the args' history does not read at this instant
+    if (prev) r->incumbent = RestrictPlan(prev->plan, *r);
+    auto d = Decide(*r);
+    if (!d.ok()) return std::nullopt;
+    ChainStep step;
+    step.plan = FullPlan(*d);
+    step.search = {
+        {"at_s", r->now_s},
+        {"iterations", d->reason.value("iterations", 0)},
+        {"placements", d->reason.value("placements", int64_t{0})},
+        {"passes", d->reason.value("passes", 0)},
+        {"plan_makespan_s", d->predicted_makespan_s},
+        {"plan_violation", d->reason.value("plan_violation", 0.0)},
+        {"budget", {{"iterations", r->budget.iterations}, {"placements", r->budget.placements}}}};
+    prev = step;
+    std::lock_guard<std::mutex> lock(s.memo->mu);
+    if (s.memo->plans.size() >= kMemoCap) s.memo->plans.clear();
+    s.memo->plans[keys[j]] = std::move(step);
+    ++s.memo->computed;
+  }
+  return prev;
+}
+
+namespace {
+
+// RequestAt for the short form: for the planned policy the chain's plan at now as the
+// incumbent and no search of its own (the chain searched at this instant); `search` gets
+// what that search used.
+Result<Request> RequestWithIncumbent(const AllocSetup& s, const ShortArgs& a,
+                                     const DurationModel& dm, json* search = nullptr) {
+  auto r = RequestFrom(s, a, dm);
+  if (!r.ok()) return r.status();
+  if (auto step = ChainPlan(s, a)) {
+    r->incumbent = RestrictPlan(step->plan, *r);
+    if (r->incumbent) {
+      r->budget.iterations = 0;
+      r->budget.placements = 0;
+      if (search) *search = step->search;
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
 Result<Request> BuildRequest(const AllocSetup& s, const json& args) {
   auto parsed = ParseShortArgs(s, args);
   if (!parsed.ok()) return parsed.status();
   auto dm = LearnDurations(s, *parsed, nullptr);
   if (!dm.ok()) return dm.status();
-  return RequestFrom(s, *parsed, *dm);
+  return RequestWithIncumbent(s, *parsed, *dm);
 }
 
 AgentDecision MapDecision(const json& request, const json& answer, const std::string& agent) {
@@ -549,12 +725,14 @@ Result<json> AllocateShort(const AllocSetup& s, const json& args) {
   std::vector<DurationUpdate> updates;
   auto dm = LearnDurations(s, a, &updates);
   if (!dm.ok()) return dm.status();
-  auto r = RequestFrom(s, a, *dm);
+  json search;
+  auto r = RequestWithIncumbent(s, a, *dm, &search);
   if (!r.ok()) return r.status();
   json req = ToJson(*r);
   auto ans = DecideJson(req);
   if (!ans.ok()) return ans.status();
   json out = ResultJson(a.agent, req, *ans);
+  if (!search.is_null()) out["plan_search"] = search;  // the chain's search at this instant
   // The asking agent's own completion at this instant (docs/allocation.md, "Duration
   // updates"): the update it made, recorded once in this agent's next result.
   for (const auto& u : updates) {
@@ -633,6 +811,10 @@ json RerunAllocate(const json& args, const json& recorded) {
     json out = ResultJson(recorded.value("agent", std::string()), req, *ans);
     if (recorded.contains("duration_update"))
       out["duration_update"] = RerunDurationUpdate(recorded["duration_update"]);
+    // The chain's search record is not re-run here (that needs the setup): the decision
+    // is, from the request that carries the chain's plan. Replay through the plugin
+    // (docs/allocation.md, "Replay re-run") recomputes it from the args.
+    if (recorded.contains("plan_search")) out["plan_search"] = recorded["plan_search"];
     return out;
   }
   auto ans = DecideJson(args);

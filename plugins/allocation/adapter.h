@@ -13,14 +13,26 @@
 // that the model sums in its esum/esamples groups) or, with no sample yet, its posture
 // profile's, and a seed that is
 // the config seed mixed with `now` (two agents asking at one instant get one decision).
-// The short form carries no incumbent: the planned policy re-plans from its greedy and
-// list candidates each time.
+// For the planned policy the search runs once per decision instant, on the state the args
+// say held at that instant before its starts, from the previous instant's plan
+// (docs/allocation.md, "The incumbent plan"): the chain of plans at the assembly's origin,
+// at every completion up to `now` and at `now`, each derived from the args alone, so the
+// result stays a pure function of (AllocSetup, args). The request then carries the
+// chain's plan at `now` as its incumbent and no search budget of its own: every agent
+// asking at one instant follows one plan, and the plan carried is never lost between
+// instants. The chain's plans are memoised in the setup (PlanMemo): a cache of that pure
+// function, never an input.
 //
-// Thread-safety: all functions are reentrant; an AllocSetup is an immutable value.
+// Thread-safety: all functions are reentrant; an AllocSetup is a value whose only shared
+// part, the memo, is internally locked.
 #pragma once
 
 #include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +44,20 @@
 
 namespace hrc::alloc {
 
+// One instant's plan of the chain (ChainPlan) and what its search used:
+// {at_s, iterations, placements, passes, plan_makespan_s, plan_violation}.
+struct ChainStep {
+  Plan plan;  // full: the tasks it starts at once first
+  nlohmann::json search;
+};
+// The chain's plans by the fingerprint of the state they were made in (ChainPlan).
+// A cache: clearing it changes no result, only the time.
+struct PlanMemo {
+  std::mutex mu;
+  std::map<std::string, ChainStep> plans;
+  int64_t computed = 0;  // chain plans computed (a miss), for tests and the benchmark
+};
+
 // What the plugin reads once from its config section.
 struct AllocSetup {
   Instance instance;  // tasks in task-file order; durations with capability applied
@@ -41,6 +67,8 @@ struct AllocSetup {
   bool learn_durations = true;     // update expected durations from completed tasks
   std::string human_id, robot_id;  // the cell's agents behind the model's human / robot
   WorkloadModel workload_model;    // Eq. 4 (allocation.energy): the cell's calibration
+  bool carry_incumbent = true;     // planned: the request carries the incumbent plan
+  std::shared_ptr<PlanMemo> memo = std::make_shared<PlanMemo>();  // shared by copies
 };
 
 // Config section (a JSON object; the daemon adds "cell_dir", the cell file's directory):
@@ -51,8 +79,10 @@ struct AllocSetup {
 //   e_limit      workload limit E_L. Default: 0.4
 //   recovery_rate, excess_cap, rest_energy   excess variant (workload.h). Defaults 0.5, 2, 0
 //   seed         non-negative integer. Default: 1
-//   budget       {iterations, kick_after, kick_size} of the planned policy. Defaults 4000/200/3
+//   budget       {iterations, kick_after, kick_size, placements} of the planned policy.
+//                Defaults: PlannerBudget's (decide.h)
 //   learn_durations  true | false. Default: true
+//   carry_incumbent  true | false (planned: the incumbent plan in each request). Default: true
 // Errors name the field (plugins.<id>.<field>) and, for the cell files, the file.
 Result<AllocSetup> SetupFromConfig(const nlohmann::json& section);
 // The same with the cell already turned into an instance (tests); `cell`, `config_dir`
@@ -103,8 +133,23 @@ WorkloadState IntegrateWorkload(const std::vector<TaskInterval>& intervals,
                                 const std::string& human_id, double origin_s, double until_s,
                                 const WorkloadParams& p, std::vector<WorkloadPoint>* curve);
 
-// The full request for the short args. Pure.
+// The full request for the short args. Pure (the memo only saves time).
 Result<Request> BuildRequest(const AllocSetup& s, const nlohmann::json& args);
+
+// The short args as they stood at `tau_ms`, before any start at tau: a task done
+// by tau stays done; one started before tau and not done by it runs, with no energy
+// sample yet (its profile energy); every other task is pending.
+ShortArgs Truncate(const ShortArgs& a, int64_t tau_ms);  // tau_ms <= now
+// The planned policy's plan at `a.now_ms` (docs/allocation.md, "The incumbent plan"): the
+// chain over the instants origin (the first start, once a task was taken), each distinct
+// completion time up to now, and now, where each instant's plan is Decide() on
+// Truncate(a, instant) — the configured budget — with the previous instant's plan as its
+// incumbent. nullopt when the policy is not planned, carry_incumbent is off, or the
+// args' history does not read at some instant (the request then searches itself).
+std::optional<ChainStep> ChainPlan(const AllocSetup& s, const ShortArgs& a);
+// `plan` restricted to the request's tasks that are not running, in its order and with
+// its agents; nullopt when it does not cover all of them with capable agents.
+std::optional<Plan> RestrictPlan(const Plan& plan, const Request& r);
 
 // One observed duration folded into the duration model (docs/allocation.md, "Duration
 // updates"), with Update's inputs for its (task, agent) so replay can re-run it alone.

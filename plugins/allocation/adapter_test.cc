@@ -385,7 +385,10 @@ TEST(Adapter, WaitAndNone) {
 }
 
 TEST(Adapter, SeedMixesConfigSeedAndNow) {
-  AllocSetup s = HandSetup({{"policy", "planned"}, {"seed", 3}, {"budget", {{"iterations", 50}}}});
+  AllocSetup s = HandSetup({{"policy", "planned"},
+                            {"seed", 3},
+                            {"budget", {{"iterations", 50}}},
+                            {"carry_incumbent", false}});  // the request searches itself
   auto r1 = BuildRequest(s, Args("robot", 1000, {{"A", {"human", "human", 1000, 0}}}));
   auto r2 = BuildRequest(s, Args("human", 1000, {{"A", {"human", "human", 1000, 0}}}));
   auto r3 = BuildRequest(s, Args("robot", 2000, {{"A", {"human", "human", 1000, 0}}}));

@@ -49,6 +49,8 @@ const char* StatusName(TaskStatus s) {
 
 Status Bad(const std::string& m) { return InvalidArgument("allocation request: " + m); }
 
+constexpr int64_t kMaxPlacements = 1'000'000'000'000;
+
 Result<double> Num(const json& j, const char* key, const std::string& where, double dflt,
                    bool required = false) {
   if (!j.contains(key)) {
@@ -254,6 +256,15 @@ Result<Request> RequestFromJson(const json& j) {
                    std::to_string(hi) + "]");
       *field = static_cast<int>(v);
     }
+    // A request recorded before the placement budget existed has none: no limit, as then.
+    r.budget.placements = 0;
+    if (b.contains("placements")) {
+      if (!b["placements"].is_number_integer() || b["placements"].get<int64_t>() < 0 ||
+          b["placements"].get<int64_t>() > kMaxPlacements)
+        return Bad("budget.placements: expected an integer in [0, " +
+                   std::to_string(kMaxPlacements) + "] (0: no limit)");
+      r.budget.placements = b["placements"].get<int64_t>();
+    }
   }
   if (j.contains("incumbent") && !j["incumbent"].is_null()) {
     Plan pl;
@@ -303,7 +314,8 @@ json ToJson(const Request& r) {
                          {"excess_violation", s.excess_violation}};
   j["budget"] = {{"iterations", r.budget.iterations},
                  {"kick_after", r.budget.kick_after},
-                 {"kick_size", r.budget.kick_size}};
+                 {"kick_size", r.budget.kick_size},
+                 {"placements", r.budget.placements}};
   if (r.incumbent) j["incumbent"] = PlanJson(*r.incumbent);
   return j;
 }
@@ -535,6 +547,7 @@ Decision DecidePlanned(const Request& r) {
   Encoding best;
   Schedule best_s;
   bool have = false;
+  SearchStats stats;
   auto consider = [&](const char* name, const Encoding& e) {
     Schedule s = Dispatch(p, e.order, e.assign);
     cands[name] = {{"makespan_s", s.makespan}, {"violation", s.violation}};
@@ -548,7 +561,7 @@ Decision DecidePlanned(const Request& r) {
     if (auto inc = IncumbentEncoding(r, b)) consider("incumbent", *inc);
     consider("greedy", GreedyEncoding(p));
     consider("list", ListSchedule(p));
-    Encoding improved = Improve(p, best, r.budget, r.seed);
+    Encoding improved = Improve(p, best, r.budget, r.seed, &stats);
     consider("search", improved);
   }
   json tasks = json::array();
@@ -578,14 +591,18 @@ Decision DecidePlanned(const Request& r) {
   }
   d.plan = plan;
   d.predicted_makespan_s = have ? best_s.makespan : r.now_s;
-  d.reason = {{"policy", "planned"},
-              {"available", Available(r)},
-              {"workload", WorkloadReason(r, WorkloadVariant::kExcess)},
-              {"candidates", cands},
-              {"plan_makespan_s", d.predicted_makespan_s},
-              {"plan_violation", have ? best_s.violation : 0.0},
-              {"iterations", r.budget.iterations},
-              {"tasks", tasks}};
+  d.reason = {
+      {"policy", "planned"},
+      {"available", Available(r)},
+      {"workload", WorkloadReason(r, WorkloadVariant::kExcess)},
+      {"candidates", cands},
+      {"plan_makespan_s", d.predicted_makespan_s},
+      {"plan_violation", have ? best_s.violation : 0.0},
+      {"iterations", stats.iterations},
+      {"placements", stats.placements},
+      {"passes", stats.passes},
+      {"budget", {{"iterations", r.budget.iterations}, {"placements", r.budget.placements}}},
+      {"tasks", tasks}};
   return d;
 }
 

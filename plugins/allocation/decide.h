@@ -55,11 +55,25 @@ struct Plan {
   std::vector<std::string> agent;  // parallel to order
 };
 
-// Iteration budget of the planned policy's local search. Never wall time.
+// Budget of the planned policy's local search: counts, never wall time
+// (docs/allocation.md, "Planned: the budget"). The search stops at whichever comes first.
 struct PlannerBudget {
-  int iterations = 4000;  // dispatcher evaluations of local-search moves
-  int kick_after = 200;   // iterations without improvement before a perturbation
-  int kick_size = 3;      // assignments changed by one perturbation
+  int iterations = 1'000'000;  // local-search moves per pass
+  int kick_after = 200;        // iterations without improvement before a perturbation
+  int kick_size = 3;           // assignments changed by one perturbation
+  // Task placements of the dispatcher for the whole decision, both passes together (a
+  // move costs the placements of the suffix it re-dispatches, about n/2); 0 = no limit.
+  // When the first pass is still above the workload limit at half of it, the second pass
+  // gets the rest. The default is sized to most of the 50 ms a decision may take
+  // (docs/performance.md, "Allocation: the budget").
+  int64_t placements = 1'200'000;
+};
+
+// What a search used (reported in the planned decision's reason).
+struct SearchStats {
+  int iterations = 0;      // moves tried, both passes
+  int64_t placements = 0;  // dispatcher task placements, both passes
+  int passes = 0;
 };
 
 struct Request {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "plugins/allocation/greedy_rule.h"
 #include "plugins/allocation/rng.h"
@@ -319,9 +320,10 @@ class SuffixDispatcher {
   }
 
   // Re-dispatches positions k.. of enc (positions before k must be unchanged since the
-  // last evaluation); sets violation and makespan.
+  // last evaluation); sets violation and makespan; counts the placements.
   void EvalFrom(int k) {
     const int m = p_.m;
+    placements += p_.n - k;
     if (k == 0) {
       double mk = p_.now;
       for (int a = 0; a < m; ++a) {
@@ -373,6 +375,7 @@ class SuffixDispatcher {
   Encoding enc;
   std::vector<int> pos;  // position of each task in enc.order
   double violation = 0, makespan = 0;
+  int64_t placements = 0;  // tasks dispatched so far (the budget's unit)
 
  private:
   const Problem& p_;
@@ -386,7 +389,9 @@ class SuffixDispatcher {
 
 }  // namespace
 
-Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b, uint64_t seed) {
+Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b, uint64_t seed,
+                 SearchStats* stats) {
+  if (stats) *stats = SearchStats{};
   if (p.n == 0) return start;
   Rng rng(seed ^ 0xA5A5A5A55A5A5A5Aull);
   std::vector<int> flexible;
@@ -429,9 +434,13 @@ Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b
   // that does not raise the violation, whatever it does to the makespan, so the search
   // walks the plateaus of equal violation towards a feasible plan (pass 0 spends them
   // minimising the makespan of an infeasible one). The best of both is returned.
+  // The placement budget: both passes together; the first stops at half of it while its
+  // best is above the limit, so the second pass has the rest.
+  const int64_t cap = b.placements > 0 ? b.placements : INT64_MAX;
+  int iterations_used = 0, passes = 0;
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 1) {
-      if (!(best_v > 0)) break;
+      if (!(best_v > 0) || cur.placements >= cap) break;
       cur.Load(start);
       cur.EvalFrom(0);
       cur_v = cur.violation;
@@ -439,7 +448,11 @@ Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b
       since = 0;
     }
     const bool walk_violation = pass == 1;
+    ++passes;
     for (int it = 0; it < b.iterations; ++it) {
+      if (cur.placements >= cap) break;
+      if (pass == 0 && b.placements > 0 && best_v > 0 && cur.placements >= cap / 2) break;
+      ++iterations_used;
       // The move is applied in place and undone when rejected; the random draws are those
       // of a move on a copy of the current encoding.
       const uint32_t move = rng.Below(4);
@@ -520,6 +533,11 @@ Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b
         since = 0;
       }
     }
+  }
+  if (stats) {
+    stats->iterations = iterations_used;
+    stats->placements = cur.placements;
+    stats->passes = passes;
   }
   return best;
 }

@@ -66,7 +66,11 @@ Encoding ListSchedule(const Problem& p);
 // Local search from `start`; returns the best encoding, never worse than `start`.
 // b.iterations moves per pass; a second pass of b.iterations, from `start` again, only
 // when the first pass ends above the workload limit (docs/allocation.md, "Planned").
-Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b, uint64_t seed);
+// b.placements (when > 0) caps the dispatcher's task placements of both passes together;
+// the first pass stops at half of it when its best is still above the limit. With
+// `stats`, what was used.
+Encoding Improve(const Problem& p, const Encoding& start, const PlannerBudget& b, uint64_t seed,
+                 SearchStats* stats = nullptr);
 
 // The greedy rule as a dispatcher over the same problem (used for the "planned is never
 // worse than greedy" candidate and the benchmark): deterministic, durations as expected.

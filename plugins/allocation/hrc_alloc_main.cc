@@ -1,70 +1,153 @@
-// daemon/ctl/ctl_alloc.cc — allocation subcommands of hrcctl (issue 5), all offline:
-//   hrcctl capability [TASK]              Table III for a task (or every task's C) from config
-//   hrcctl allocate FILE|-                decide one allocation request JSON, print the decision
-//   hrcctl gantt --from-sim [...]         Gantt chart (Fig. 8) of a simulated crusher run
-//   hrcctl workload --from-sim [...]      workload curve (Fig. 9) of a simulated crusher run
-//   hrcctl gantt|workload --data-dir DIR  the same for the last run in a daemon's log
-//   hrcctl why TASK --data-dir DIR        the allocation decision that started TASK, and why
-//   hrcctl allocation summary --data-dir DIR   who did what, makespan vs sequential and the
-//                                         lower bound, peak workload, time over the limit
-// A log is read with the store's reader (read-only, works beside a live daemon); the task
-// intervals come from the by_/started_/ended_ descriptors of the final state (the log
-// replayed to its end), energies and the limit from the run's recorded allocation config
-// section. Against a running daemon, `--socket PATH` (or no --data-dir: the default socket)
-// asks daemon.status for its data directory and reads the log there: a Unix socket is
-// always on this machine.
+// plugins/allocation/hrc_alloc_main.cc — hrc-alloc, the offline allocation tool (issue 5's
+// commands, moved out of hrcctl so that hrcctl links no plugin code; docs/allocation.md,
+// "Commands (hrc-alloc)"):
+//   hrc-alloc run INSTANCE.yaml|json      every policy on your own instance file: makespans
+//                                         and the Gantt chart (docs/allocation.md, "Your
+//                                         own instance file")
+//   hrc-alloc capability [TASK]           Table III for a task (or every task's C) from config
+//   hrc-alloc allocate FILE|-             decide one allocation request JSON, print the decision
+//   hrc-alloc gantt --from-sim [...]      Gantt chart (Fig. 8) of a simulated crusher run
+//   hrc-alloc workload --from-sim [...]   workload curve (Fig. 9) of a simulated crusher run
+//   hrc-alloc gantt|workload --data-dir DIR  the same for the last run in a daemon's log
+//   hrc-alloc why TASK --data-dir DIR     the allocation decision that started TASK, and why
+//   hrc-alloc summary --data-dir DIR      who did what, makespan vs sequential and the lower
+//                                         bound, peak workload, time over the limit
+//                                         (also spelled `allocation summary`, as in hrcctl)
+// The plugin side sees only api/ and this folder (docs/architecture.md, "Parts and
+// arrows"), so a daemon's log is read through hrcctl's own offline commands, run as a
+// child process: `hrcctl log dump DIR --json` for the records and `hrcctl replay DIR
+// --until SEQ --json` for the final state; `hrcctl status --json` names a running
+// daemon's data_dir. hrcctl is --hrcctl PATH, else $HRCCTL, else the hrcctl beside this
+// executable, else the one on PATH. The task intervals come from the by_/started_/ended_
+// descriptors of the final state, energies and the limit from the run's recorded
+// allocation config section.
 //
-// This file also registers replay's pure re-run of allocation.allocate
-// (core::RegisterPureRerun, at static initialisation): hrcctl links it only in full
-// builds, so `hrcctl replay` of a core-only build does not re-run allocations.
+// Exit codes as hrcctl's: 0 ok, 1 the check failed / bad data, 2 usage or I/O error,
+// 3 daemon unreachable.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
-#include "daemon/core/events.h"
-#include "daemon/core/replay.h"
-#include "daemon/ctl/commands.h"
 #include "plugins/allocation/adapter.h"
 #include "plugins/allocation/capability.h"
 #include "plugins/allocation/cell.h"
 #include "plugins/allocation/charts.h"
 #include "plugins/allocation/decide.h"
 #include "plugins/allocation/instance.h"
+#include "plugins/allocation/instance_file.h"
 #include "plugins/allocation/sim.h"
-#include "store/store.h"
 
-namespace hrc::ctl {
+namespace hrc::alloccli {
 
-// ctl_socket.cc: the data_dir of the daemon on `socket` ("" = default), or "" after
-// printing why (with *exit_code set).
-std::string DaemonDataDir(const std::string& socket, int* exit_code);
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitCheckFailed = 1;
+inline constexpr int kExitUsage = 2;
 
 namespace {
 
 using nlohmann::json;
 
-// replay --verify re-runs every ok allocation.allocate result (adapter.h, RerunAllocate)
-// and every ok allocation.energy result (RerunEnergy: Eq. 4 of the recorded args under
-// the recorded stiffnesses and rest angles).
-[[maybe_unused]] const bool kAllocRerunRegistered = [] {
-  core::RegisterPureRerun(
-      "allocation.allocate",
-      [](const std::string&, const json& args, const json& recorded) -> std::optional<json> {
-        return alloc::RerunAllocate(args, recorded);
-      });
-  core::RegisterPureRerun(
-      "allocation.energy",
-      [](const std::string&, const json& args, const json& recorded) -> std::optional<json> {
-        return alloc::RerunEnergy(args, recorded);
-      });
-  return true;
-}();
+std::string g_hrcctl;  // --hrcctl
+
+// The hrcctl to read logs with: --hrcctl, $HRCCTL, beside this executable, or PATH's.
+std::string Hrcctl() {
+  if (!g_hrcctl.empty()) return g_hrcctl;
+  if (const char* e = std::getenv("HRCCTL"); e && *e) return e;
+  std::error_code ec;
+  auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    auto sib = self.parent_path() / "hrcctl";
+    if (std::filesystem::exists(sib, ec)) return sib.string();
+  }
+  return "hrcctl";
+}
+
+struct Captured {
+  int rc = 0;
+  std::string out;
+};
+
+// Runs hrcctl with `args`; its stdout is captured, its stderr passes through.
+Result<Captured> RunHrcctl(const std::vector<std::string>& args) {
+  const std::string exe = Hrcctl();
+  int fd[2];
+  if (pipe(fd) != 0) return Internal(std::string("pipe: ") + std::strerror(errno));
+  std::vector<std::string> argv_s = {exe};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& s : argv_s) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  pid_t pid = fork();
+  if (pid < 0) return Internal(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    dup2(fd[1], 1);
+    close(fd[0]);
+    close(fd[1]);
+    execvp(argv[0], argv.data());
+    std::fprintf(stderr, "hrc-alloc: cannot run %s: %s (give --hrcctl PATH or set HRCCTL)\n",
+                 exe.c_str(), std::strerror(errno));
+    _exit(127);
+  }
+  close(fd[1]);
+  Captured c;
+  char buf[65536];
+  for (;;) {
+    ssize_t n = read(fd[0], buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    c.out.append(buf, static_cast<std::size_t>(n));
+  }
+  close(fd[0]);
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  c.rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  if (c.rc == 127) return NotFound("cannot run " + exe + " (give --hrcctl PATH or set HRCCTL)");
+  return c;
+}
+
+// The data_dir of the daemon on `socket` ("" = hrcctl's default), or "" after saying why
+// (with *exit_code set: 3 when no daemon answers, as hrcctl's).
+std::string DaemonDataDir(const std::string& socket, int* exit_code) {
+  std::vector<std::string> args = {"status", "--json"};
+  if (!socket.empty()) args.insert(args.end(), {"--socket", socket});
+  auto c = RunHrcctl(args);
+  if (!c.ok()) {
+    std::fprintf(stderr, "hrc-alloc: %s\n", c.status().ToString().c_str());
+    *exit_code = kExitUsage;
+    return "";
+  }
+  if (c->rc != 0) {
+    *exit_code = c->rc;
+    return "";
+  }
+  json j = json::parse(c->out, nullptr, false);
+  std::string dir = j.is_object() ? j.value("data_dir", std::string()) : std::string();
+  if (dir.empty()) {
+    std::fprintf(stderr,
+                 "hrc-alloc: the daemon's status names no data_dir (an older hrcd?); "
+                 "give --data-dir DIR\n");
+    *exit_code = kExitCheckFailed;
+  }
+  return dir;
+}
 
 struct AllocArgs {
   std::string config = "config";
@@ -85,6 +168,8 @@ struct AllocArgs {
 // ---------------------------------------------------------------- a run's log
 
 constexpr const char* kAllocAction = "allocation.allocate";
+// Record types (docs/events.md): run_start, step, action_result; inputs are class 0x01.
+constexpr int kRunStart = 0x0301, kStep = 0x0201, kActionResult = 0x0101;
 
 struct AllocResult {
   uint64_t seq = 0;   // of the action_result
@@ -99,39 +184,37 @@ struct RunLog {
   std::string plugin_id;            // whose section it is
   std::vector<AllocResult> allocs;  // ok allocate results of the last run, in log order
   int64_t last_vtime = 0;           // of the last folded input
-  json state;                       // StateJson at the end of the log (replayed)
+  json state;                       // the replayed state at the end of the log
   std::string warning;              // the replay diverged: where
-  std::string model_path;           // the model file as the run recorded it
 };
 
-// The last run of `dir`: its allocation results (from the records) and its final state
-// (the core's replay). Errors name the dir and the seq.
+// The last run of `dir`: its allocation results (hrcctl log dump) and its final state
+// (hrcctl replay --until). Errors name the dir and the seq.
 Result<RunLog> ReadRunLog(const std::string& dir) {
-  store::Options so;
-  so.dir = dir;
-  so.read_only = true;
-  auto st = store::Store::Open(so);
-  if (!st.ok()) return st.status().Prefixed("opening " + dir);
-  auto rd = (*st)->ReadFrom(1);
-  if (!rd.ok()) return rd.status();
+  auto dump = RunHrcctl({"log", "dump", dir, "--json"});
+  if (!dump.ok()) return dump.status();
+  if (dump->rc != 0)
+    return InvalidArgument("reading " + dir + ": `hrcctl log dump " + dir + " --json` exited " +
+                           std::to_string(dump->rc));
   RunLog out;
   std::map<std::string, bool> issued;  // allocate request ids of the last run
-  store::Record r;
-  while (true) {
-    auto more = (*rd)->Next(&r);
-    if (!more.ok()) return more.status();
-    if (!*more) break;
-    const auto cls = core::ClassOf(r.type);
-    if (r.type != core::rt::kRunStart && r.type != core::rt::kStep &&
-        r.type != core::rt::kActionResult && cls != core::RecordClass::kInput)
-      continue;
-    auto payload = core::Decode(r.payload, r.type, r.seq);
-    if (!payload.ok()) return payload.status();
-    if (r.type == core::rt::kRunStart) {
+  uint64_t last_seq = 0;
+  std::istringstream lines(dump->out);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.empty()) continue;
+    json rec = json::parse(line, nullptr, false);
+    if (!rec.is_object()) return InvalidArgument(dir + ": hrcctl log dump printed a non-JSON line");
+    const uint64_t seq = rec.value("seq", uint64_t{0});
+    const int type = rec.value("type", 0);
+    last_seq = std::max(last_seq, seq);
+    if (!rec.contains("payload") || !rec["payload"].is_object()) continue;
+    const json& p = rec["payload"];
+    if (type == kRunStart) {
       out = RunLog{};
-      out.run_seq = r.seq;
+      out.run_seq = seq;
       issued.clear();
-      const json& cell = payload->value("config", json::object()).value("cell", json::object());
+      const json& cell = p.value("config", json::object()).value("cell", json::object());
       const json plugins = cell.value("plugins", json::object());
       std::string id = "hrc.allocation.hfsm";
       for (const auto& route : cell.value("actions", json::array()))
@@ -139,43 +222,44 @@ Result<RunLog> ReadRunLog(const std::string& dir) {
           id = route.value("plugin", id);
       out.plugin_id = id;
       if (plugins.contains(id)) out.section = plugins[id];
-      out.model_path = cell.value("model_path", std::string());
-      out.last_vtime = payload->value("vtime", int64_t{0});
-    } else if (r.type == core::rt::kStep) {
-      for (const auto& q : payload->value("requests", json::array()))
+      out.last_vtime = p.value("vtime", int64_t{0});
+    } else if (type == kStep) {
+      for (const auto& q : p.value("requests", json::array()))
         if (q.is_object() && q.value("action", std::string()) == kAllocAction)
           issued[q.value("id", std::string())] = true;
-    } else {
-      auto e = core::InputFromJson(r.type, *payload, r.seq);
-      if (!e.ok()) return e.status();
-      out.last_vtime = e->vtime;
-      if (r.type == core::rt::kActionResult && e->outcome == "ok" &&
-          issued.count(e->request.ToString()))
-        out.allocs.push_back({r.seq, e->vtime, e->request.ToString(), e->result});
+    } else if ((type >> 8) == 1) {  // an input
+      out.last_vtime = p.value("vtime", out.last_vtime);
+      if (type == kActionResult && p.value("outcome", std::string()) == "ok") {
+        const std::string req = p.value("request", std::string());
+        if (issued.count(req))
+          out.allocs.push_back(
+              {seq, p.value("vtime", int64_t{0}), req, p.value("result", json::object())});
+      }
     }
   }
   if (out.run_seq == 0) return InvalidArgument(dir + ": the log has no run_start record");
-  core::ReplayOptions o;
-  o.pure_reruns.clear();  // the state is all we need here
-  // Workaround: replay loads the recorded model text without its directory, so a
-  // tasks_file: relative to the model file (crusher_unit.yaml) resolves against the
-  // current directory. Replay from the recorded model's directory when it exists.
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const std::string abs_dir = fs::absolute(dir, ec).string();
-  const fs::path cwd = fs::current_path(ec);
-  bool moved = false;
-  if (!out.model_path.empty() && fs::is_directory(fs::path(out.model_path).parent_path(), ec)) {
-    fs::current_path(fs::path(out.model_path).parent_path(), ec);
-    moved = !ec;
+  uint64_t until = last_seq;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    auto rep = RunHrcctl({"replay", dir, "--until", std::to_string(until), "--json"});
+    if (!rep.ok()) return rep.status();
+    json j = json::parse(rep->out, nullptr, false);
+    if (!j.is_object())
+      return InvalidArgument("replaying " + dir + ": `hrcctl replay` exited " +
+                             std::to_string(rep->rc) + " without a JSON report");
+    if (j.contains("state")) {
+      out.state = j["state"];
+      return out;
+    }
+    if (!j.contains("divergence") || attempt == 1)
+      return InvalidArgument("replaying " + dir + ": no state (exit " + std::to_string(rep->rc) +
+                             ")");
+    const json& d = j["divergence"];
+    const uint64_t at = d.value("seq", uint64_t{0});
+    if (at <= 1) return InvalidArgument("replaying " + dir + ": diverged at the first record");
+    out.warning = "the replay diverged at seq " + std::to_string(at) + " (" +
+                  d.value("message", std::string()) + "); the state used is the one before it";
+    until = at - 1;
   }
-  auto rep = core::ReplayDir(moved ? abs_dir : dir, o);
-  if (moved) fs::current_path(cwd, ec);
-  if (!rep.ok()) return rep.status().Prefixed("replaying " + dir);
-  if (rep->divergence)
-    out.warning = "the replay diverged at seq " + std::to_string(rep->divergence->seq) + " (" +
-                  rep->divergence->message + "); the state used is the one there";
-  out.state = rep->state;
   return out;
 }
 
@@ -604,6 +688,157 @@ int RunChart(const AllocArgs& a, const std::string& kind) {
   return kExitOk;
 }
 
+// ---------------------------------------------------------------- run INSTANCE
+
+struct RunArgs {
+  std::string file;
+  std::vector<std::string> policies;  // empty: all three
+  uint64_t seed = 1;
+  double noise = 0.0;
+  std::string svg;  // prefix: PREFIX-<policy>.svg
+  int width = 72;
+  bool json = false;
+  int iterations = -1;  // -1: PlannerBudget's default
+};
+
+// One lane per agent, `width` columns over [0, span]: a bar is its task id padded with
+// '-' to its length and closed by '|'; '.' where the agent is idle.
+void PrintTextGantt(const std::vector<std::string>& agents,
+                    const std::vector<alloc::GanttBar>& bars, double span, int width) {
+  std::size_t name_w = 0;
+  for (const auto& a : agents) name_w = std::max(name_w, a.size());
+  const double scale = span > 0 ? width / span : 0;
+  for (const auto& a : agents) {
+    std::string lane(static_cast<std::size_t>(width), '.');
+    for (const auto& b : bars) {
+      if (b.agent != a) continue;
+      int c0 = static_cast<int>(b.start_s * scale + 0.5);
+      int c1 = std::max(c0 + 1, static_cast<int>(b.end_s * scale + 0.5));
+      c1 = std::min(c1, width);
+      for (int c = c0; c < c1; ++c) lane[c] = '-';
+      for (int k = 0; k < static_cast<int>(b.task.size()) && c0 + k < c1 - 1; ++k)
+        lane[c0 + k] = b.task[k];
+      if (c1 - 1 >= c0) lane[c1 - 1] = '|';
+    }
+    std::printf("  %-*s %s\n", static_cast<int>(name_w), a.c_str(), lane.c_str());
+  }
+  std::printf("  %-*s 0%*s%.1f s\n", static_cast<int>(name_w), "", width - 1, "", span);
+}
+
+int RunInstance(const RunArgs& a) {
+  auto inst = alloc::LoadInstanceFile(a.file);
+  if (!inst.ok()) {
+    std::cerr << "hrc-alloc run: " << inst.status().ToString() << "\n";
+    return kExitUsage;
+  }
+  std::vector<alloc::Policy> policies;
+  for (const auto& p : a.policies) {
+    auto pp = alloc::ParsePolicy(p);
+    if (!pp) {
+      std::cerr << "hrc-alloc run: --policy '" << p
+                << "': expected greedy, sequential or planned\n";
+      return kExitUsage;
+    }
+    policies.push_back(*pp);
+  }
+  if (policies.empty())
+    policies = {alloc::Policy::kSequential, alloc::Policy::kGreedy, alloc::Policy::kPlanned};
+  std::vector<std::string> agents;
+  for (const auto& ag : inst->agents) agents.push_back(ag.id);
+  const double lb = alloc::LowerBound(*inst);
+  json out = {{"instance", inst->name},
+              {"tasks", inst->tasks.size()},
+              {"lower_bound_s", lb},
+              {"policies", json::array()}};
+  std::vector<std::pair<alloc::Policy, alloc::SimResult>> runs;
+  for (auto p : policies) {
+    alloc::SimOptions o;
+    o.policy = p;
+    o.seed = a.seed;
+    o.noise = a.noise;
+    if (a.iterations >= 0) o.budget.iterations = a.iterations;
+    auto r = alloc::Simulate(*inst, o);
+    if (!r.ok()) {
+      std::cerr << "hrc-alloc run: " << alloc::PolicyName(p) << ": " << r.status().ToString()
+                << "\n";
+      return kExitCheckFailed;
+    }
+    if (!a.svg.empty()) {
+      const std::string path = a.svg + "-" + alloc::PolicyName(p) + ".svg";
+      std::ofstream f(path);
+      f << alloc::GanttSvg(r->agents, r->bars,
+                           inst->name + ", " + alloc::PolicyName(p) + " (hrc-alloc run)");
+      if (!f) {
+        std::cerr << "hrc-alloc run: cannot write " << path << "\n";
+        return kExitUsage;
+      }
+    }
+    runs.emplace_back(p, std::move(*r));
+  }
+  double seq_mk = 0;
+  for (const auto& [p, r] : runs)
+    if (p == alloc::Policy::kSequential) seq_mk = r.makespan_s;
+  double span = 0;
+  for (const auto& [p, r] : runs) span = std::max(span, r.makespan_s);
+  if (a.json) {
+    for (const auto& [p, r] : runs) {
+      json bars = json::array();
+      for (const auto& b : r.bars)
+        bars.push_back(
+            {{"task", b.task}, {"agent", b.agent}, {"start_s", b.start_s}, {"end_s", b.end_s}});
+      out["policies"].push_back({{"policy", alloc::PolicyName(p)},
+                                 {"makespan_s", r.makespan_s},
+                                 {"time_over_excess_s", r.final_workload.time_over_excess_s},
+                                 {"bars", bars}});
+    }
+    std::cout << out.dump() << "\n";
+    return kExitOk;
+  }
+  std::printf("%s: %zu tasks, agents", inst->name.c_str(), inst->tasks.size());
+  for (const auto& ag : inst->agents)
+    std::printf(" %s (%s)", ag.id.c_str(), alloc::AgentKindName(ag.kind));
+  std::printf(", E_L %.3g\n", inst->workload.limit);
+  std::printf("%-12s %11s %14s %16s\n", "policy", "makespan_s", "vs_sequential", "time_X>X_max_s");
+  for (const auto& [p, r] : runs) {
+    std::printf("%-12s %11.3f", alloc::PolicyName(p), r.makespan_s);
+    if (seq_mk > 0)
+      std::printf(" %+13.1f%%", 100.0 * (r.makespan_s / seq_mk - 1.0));
+    else
+      std::printf(" %14s", "");
+    std::printf(" %16.3f\n", r.final_workload.time_over_excess_s);
+  }
+  std::printf("%-12s %11.3f\n", "lower bound", lb);
+  for (const auto& [p, r] : runs) {
+    std::printf("\n%s: makespan %.3f s\n", alloc::PolicyName(p), r.makespan_s);
+    PrintTextGantt(agents, r.bars, span, a.width);
+    for (const auto& b : r.bars)
+      std::printf("    %-8s %-8s %9.3f %9.3f\n", b.task.c_str(), b.agent.c_str(), b.start_s,
+                  b.end_s);
+  }
+  return kExitOk;
+}
+
+void AddRunCommand(CLI::App& app, int* exit_code) {
+  auto a = std::make_shared<RunArgs>();
+  auto* c = app.add_subcommand(
+      "run",
+      "Run the policies on your own instance file (YAML or JSON; docs/allocation.md, \"Your "
+      "own instance file\"): each policy's makespan and the Gantt chart");
+  c->add_option("instance", a->file, "the instance file")->required();
+  c->add_option("--policy", a->policies,
+                "greedy | sequential | planned (repeat for several; default: all three)");
+  c->add_option("--seed", a->seed, "simulation seed (planned's search, duration noise)")
+      ->capture_default_str();
+  c->add_option("--noise", a->noise, "duration noise (0 = the expected durations)")
+      ->capture_default_str();
+  c->add_option("--iterations", a->iterations,
+                "planned's search budget per decision (default: the plugin's)");
+  c->add_option("--svg", a->svg, "also write PREFIX-<policy>.svg Gantt charts");
+  c->add_option("--width", a->width, "columns of the text Gantt chart")->capture_default_str();
+  c->add_flag("--json", a->json, "JSON output");
+  c->callback([a, exit_code] { *exit_code = RunInstance(*a); });
+}
+
 void AddAllocCommands(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<AllocArgs>();
   auto* cap = app.add_subcommand("capability",
@@ -659,26 +894,51 @@ void AddAllocCommands(CLI::App& app, int* exit_code) {
     if (ResolveDataDir(args.get(), exit_code)) *exit_code = RunWhy(*args);
   });
 
-  auto* al2 = app.add_subcommand("allocation", "Allocation reports of a run");
+  // `summary`, and `allocation summary` as hrcctl spelled it.
+  auto add_summary = [&](CLI::App* parent) {
+    auto* sum = parent->add_subcommand(
+        "summary",
+        "Who did which task, makespan against the sequential baseline and the lower "
+        "bound, peak workload and time over the limit (--data-dir DIR or a running daemon)");
+    sum->add_option("--data-dir", args->data_dir, "the daemon's data directory");
+    sum->add_option("--socket", args->socket, "without --data-dir: ask this running daemon");
+    sum->add_option("--config", args->config,
+                    "config directory, when the run records no allocation config section")
+        ->capture_default_str();
+    sum->add_option("--cell", args->cell, "cell name, likewise")->capture_default_str();
+    sum->add_flag("--json", args->json, "JSON output");
+    sum->callback([args, exit_code] {
+      if (ResolveDataDir(args.get(), exit_code)) *exit_code = RunSummary(*args);
+    });
+  };
+  add_summary(&app);
+  auto* al2 = app.add_subcommand("allocation", "Allocation reports of a run (as in hrcctl)");
   al2->require_subcommand(1);
-  auto* sum = al2->add_subcommand(
-      "summary",
-      "Who did which task, makespan against the sequential baseline and the lower "
-      "bound, peak workload and time over the limit (--data-dir DIR or a running daemon)");
-  sum->add_option("--data-dir", args->data_dir, "the daemon's data directory");
-  sum->add_option("--socket", args->socket, "without --data-dir: ask this running daemon");
-  sum->add_option("--config", args->config,
-                  "config directory, when the run records no allocation config section")
-      ->capture_default_str();
-  sum->add_option("--cell", args->cell, "cell name, likewise")->capture_default_str();
-  sum->add_flag("--json", args->json, "JSON output");
-  sum->callback([args, exit_code] {
-    if (ResolveDataDir(args.get(), exit_code)) *exit_code = RunSummary(*args);
-  });
+  add_summary(al2);
 }
 
 }  // namespace
+}  // namespace hrc::alloccli
 
-HRC_CTL_COMMANDS(50, AddAllocCommands);
-
-}  // namespace hrc::ctl
+int main(int argc, char** argv) {
+  CLI::App app{
+      "hrc-alloc — the allocation policies of paper 001 offline: on your own instance file\n"
+      "(run), on the cell's config (capability, gantt/workload --from-sim), on one request\n"
+      "(allocate), and reports of a daemon run's log (why, summary, gantt/workload\n"
+      "--data-dir; the log is read through hrcctl). Exit codes: 0 ok, 1 check failed,\n"
+      "2 usage or I/O error, 3 daemon unreachable.",
+      "hrc-alloc"};
+  app.require_subcommand(1);
+  app.add_option("--hrcctl", hrc::alloccli::g_hrcctl,
+                 "the hrcctl that reads logs (default: $HRCCTL, the one beside hrc-alloc, PATH)");
+  int exit_code = hrc::alloccli::kExitOk;
+  hrc::alloccli::AddRunCommand(app, &exit_code);
+  hrc::alloccli::AddAllocCommands(app, &exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int rc = app.exit(e);
+    return rc == 0 ? 0 : hrc::alloccli::kExitUsage;
+  }
+  return exit_code;
+}

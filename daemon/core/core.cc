@@ -427,6 +427,7 @@ hrc::Status Core::Run() {
       if (C.stopping && C.queue.empty()) break;
     }
     C.Drain();
+    C.FlushFrameDrops(false);
     if (C.ReadOnly()) {
       // Disk full: refuse what comes (settled or not: nothing is folded any more) and keep
       // serving reads until stopped.
@@ -484,6 +485,7 @@ hrc::Status Core::Run() {
   }
   // Graceful shutdown: stop accepting, drain, sync, snapshot, close.
   if (C.server) C.server->Stop();
+  C.FlushFrameDrops(true);
   C.Drain();
   if (!C.ready.empty()) HRC_RETURN_IF_ERROR(C.FoldReady());
   json sd = {{"reason", "signal"},

@@ -78,6 +78,8 @@ Result<json> Core::Status() {
   json plugins = json::array();
   for (const auto& p : C.host->List()) plugins.push_back(p.ToJson());
   j["plugins"] = plugins;
+  // hrc.frames/1: cameras, rings, subscribers and drops (docs/protocol.md, daemon.status).
+  j["frames"] = C.host ? C.host->frames().StatusJson() : json::object();
   auto h = C.store->health();
   j["degraded"] = h.state == store::HealthState::kOk ? json(nullptr)
                   : h.state == store::HealthState::kReadOnly

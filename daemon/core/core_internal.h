@@ -163,6 +163,11 @@ class Core::Impl {
   void Enqueue(Item it, bool from_core_thread);
 
   bool Settled();
+  // Frame drops (hrc.frames/1) become one discard record of kind frames_dropped: every turn
+  // of the loop in virtual time (a deterministic point), at most once a second under
+  // --realtime, and always when `force` (the graceful stop). Core thread.
+  void FlushFrameDrops(bool force);
+  Clock::time_point last_frames_flush = Clock::now();
 
   Result<uint64_t> AppendDurable(const std::vector<std::pair<uint16_t, std::string>>& recs);
 

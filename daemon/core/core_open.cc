@@ -32,6 +32,8 @@ host::HostOptions HostOptionsOf(const DaemonConfig& config) {
   }
   ho.hang_timeout = std::chrono::milliseconds(config.watchdog_hang_ms);
   ho.max_hangs = static_cast<int>(config.watchdog_max_hangs);
+  // hrc.frames/1: lockstep in virtual time, drop-oldest under --realtime (docs/plugins.md).
+  ho.frames.realtime = config.realtime;
   return ho;
 }
 

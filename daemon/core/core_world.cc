@@ -66,6 +66,9 @@ json Core::Impl::OwnEvents(const std::string& w) const {
 // A request that waits on the world (hrc.streaming/1) is not waited for: it is answered
 // at a later advance of virtual time (docs/plugins.md, "Streaming actions").
 bool Core::Impl::Settled() {
+  // In virtual time a camera frame holds the clock until every subscriber has taken and
+  // released it (docs/plugins.md, "Frames"); under --realtime frames never hold it.
+  if (host != nullptr && !cfg.realtime && host->frames().Outstanding() != 0) return false;
   const std::vector<host::RequestId> waiting =
       host ? host->Waiting() : std::vector<host::RequestId>{};
   std::lock_guard<std::mutex> lock(qmu);
@@ -78,6 +81,14 @@ bool Core::Impl::Settled() {
     }
   }
   return true;
+}
+
+void Core::Impl::FlushFrameDrops(bool force) {
+  if (host == nullptr) return;
+  const auto now = Clock::now();
+  if (!force && cfg.realtime && now - last_frames_flush < std::chrono::seconds(1)) return;
+  last_frames_flush = now;
+  (void)host->FlushFrameDrops();  // a kFramesDropped notice: OnHostNotice records it
 }
 
 // World protocol: when settled and nothing is ready, advance virtual time to the earliest
@@ -138,6 +149,8 @@ bool Core::Impl::Advance() {
   // Each world's proposals at `target` are queued, not folded, until all have run; the
   // fold sorts them by (vtime, source, ...), so the call order does not reach the log.
   for (const auto& w : worlds) (void)host->Advance(w, target);
+  // Subscribers offering hrc.frames-sink/1 hear of the frames the worlds just published.
+  (void)host->NotifyFrames();
   // Then every plugin whose streaming wait is over hears the new time (hrc.clock/1), and
   // its request is in flight again until it answers or waits again.
   (void)host->AdvanceClock(target);

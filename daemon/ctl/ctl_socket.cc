@@ -177,6 +177,21 @@ void PrintStatus(const json& s) {
       std::cout << "\n";
     }
   }
+  if (s.contains("frames") && s["frames"].contains("cameras")) {
+    for (const json& c : s["frames"]["cameras"]) {
+      std::cout << "camera        " << Str(c, "id") << " (" << Str(c, "producer") << "): "
+                << Str(c, "width") << "x" << Str(c, "height") << " " << Str(c, "streams") << ", "
+                << Str(c, "published") << " published, " << Str(c, "slots_in_use") << " of "
+                << Str(s["frames"], "ring_slots") << " slots in use, " << Str(c, "dropped")
+                << " dropped";
+      for (const auto& [who, by] : c.value("drops", json::object()).items()) {
+        for (const auto& [reason, n] : by.items()) {
+          std::cout << " (" << who << ": " << rpc::DumpJson(n) << " " << reason << ")";
+        }
+      }
+      std::cout << "\n";
+    }
+  }
   if (s.contains("server")) {
     std::cout << "clients       " << Str(s["server"], "clients") << ", subscribers "
               << Str(s["server"], "subscribers") << "\n";

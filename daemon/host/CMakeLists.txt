@@ -1,11 +1,14 @@
 # daemon/host/ — the plugin host (lib hrc_host): dlopen, checks, worker pool, watchdog.
 add_library(hrc_host plugin_host.cc plugin_host_load.cc plugin_host_dispatch.cc
-            plugin_host_services.cc)
+            plugin_host_services.cc plugin_host_frames.cc frames.cc)
 hrc_defaults(hrc_host)
+# frames.cc: XXH3 content hashes of camera frames (libxxhash-dev, docs/plugins.md "Frames").
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 target_include_directories(hrc_host PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hrc_host
   PUBLIC hrc_api nlohmann_json::nlohmann_json
-  PRIVATE OpenSSL::Crypto Threads::Threads ${CMAKE_DL_LIBS})
+  PRIVATE OpenSSL::Crypto Threads::Threads PkgConfig::XXHASH ${CMAKE_DL_LIBS})
 
 # hrc-plugin-check FILE... : load plugins with the real host, list them, run one action.
 add_executable(hrc-plugin-check plugin_check.cc)
@@ -54,6 +57,7 @@ if(HRC_BUILD_TESTS)
                  LIBS nlohmann_json::nlohmann_json NO_INSTALL)
   hrc_defaults(hrc_test_plugin_ticker)
 
+  hrc_test(frames_test SOURCES frames_test.cc LIBS hrc_host TIMEOUT 60)
   hrc_test(plugin_host_test SOURCES plugin_host_test.cc LIBS hrc_host TIMEOUT 60)
   add_dependencies(plugin_host_test hrc_test_plugin_a hrc_test_plugin_b hrc_test_plugin_abi2
                    hrc_test_plugin_world hrc_test_plugin_abi10 hrc_test_plugin_ext)

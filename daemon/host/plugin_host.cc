@@ -43,6 +43,8 @@ const char* NoticeKindName(NoticeKind k) {
       return "failed";
     case NoticeKind::kLog:
       return "log";
+    case NoticeKind::kFramesDropped:
+      return "frames_dropped";
   }
   return "unknown";
 }
@@ -279,6 +281,9 @@ std::vector<std::string> PluginHost::Worlds() const { return impl_->Worlds(); }
 const void* PluginHost::PluginExtension(const std::string& plugin, const char* ext) const {
   return impl_->PluginExtension(plugin, ext);
 }
+FrameService& PluginHost::frames() { return impl_->frames(); }
+size_t PluginHost::NotifyFrames() { return impl_->NotifyFrames(); }
+uint64_t PluginHost::FlushFrameDrops() { return impl_->FlushFrameDrops(); }
 std::vector<RequestId> PluginHost::Waiting() const { return impl_->Waiting(); }
 VTime PluginHost::NextWake() const { return impl_->NextWake(); }
 size_t PluginHost::AdvanceClock(VTime t) { return impl_->AdvanceClock(t); }

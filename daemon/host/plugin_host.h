@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "daemon/host/frames.h"
 #include "hrc/plugin.h"
 #include "hrc/status.hpp"
 
@@ -90,6 +91,8 @@ enum class NoticeKind {
   kFailed,     // a verbal message failed (the core records it: message results are not
                // logged as action_result records)
   kLog,        // the plugin logged (level in detail["level"])
+  kFramesDropped,  // hrc.frames/1 frames lost since the last such notice (FlushFrameDrops):
+                   // detail {"drops": [{camera, subscriber, reason, count, last_frame_id}]}
 };
 const char* NoticeKindName(NoticeKind k);
 
@@ -150,6 +153,10 @@ struct HostOptions {
   std::chrono::milliseconds watchdog_period{50};
   // Expired request ids remembered (to tell "expired" from "unknown"). Default: 4096.
   size_t expired_memory = 4096;
+  // The frame rings of hrc.frames/1 (daemon/host/frames.h): slots per camera, the realtime
+  // queue bound, lockstep or realtime. A frame a plugin keeps queued or held past
+  // answer_timeout is taken back by the watchdog as a hang.
+  FrameOptions frames;
 };
 
 // What `plugins.list` shows, and the run-start record needs.
@@ -272,6 +279,19 @@ class PluginHost {
   // again, then calls hrc.clock/1 advanced(t) once on each instance that had one, in load
   // order. Returns how many instances it called. [core-thread]
   size_t AdvanceClock(VTime t);
+
+  // hrc.frames/1 (docs/plugins.md, "Frames"): the host's frame rings, for the core
+  // (Outstanding, StatusJson) and host-internal subscribers such as frame recording
+  // (AddInternalSubscriber). Lives as long as the host. [thread-safe]
+  FrameService& frames();
+  // hrc.frames-sink/1: calls frames_ready(camera) once per (instance, camera) with frames
+  // queued since the last call, for instances offering it, in (instance id, camera) order.
+  // Returns how many calls. [core-thread]
+  size_t NotifyFrames();
+  // The frame drops since the last call (FrameService::TakeDrops), as one kFramesDropped
+  // notice through the sink; nothing when there were none. Returns the frames dropped.
+  // [thread-safe]
+  uint64_t FlushFrameDrops();
 
   // Which plugin id an action routes to, or kNotFound. [thread-safe]
   Result<std::string> Route(const std::string& action) const;

@@ -208,6 +208,7 @@ void PluginHost::Impl::WatchdogLoop() {
       bool disabled;
       bool unanswered;  // start_action returned; the completion never came
       std::string action;
+      FrameHang frames;  // hrc.frames/1: frames kept past answer_timeout (no request)
     };
     std::vector<Hang> hangs;
     auto count_hang = [&](size_t plugin, RequestId id, bool unanswered, std::string action) {
@@ -220,7 +221,7 @@ void PluginHost::Impl::WatchdogLoop() {
       } else if (p.health == Health::kOk) {
         p.health = Health::kUnhealthy;
       }
-      hangs.push_back(Hang{plugin, id, p.hangs, disable, unanswered, std::move(action)});
+      hangs.push_back(Hang{plugin, id, p.hangs, disable, unanswered, std::move(action), {}});
     };
     for (auto& [token, r] : running_) {
       (void)token;
@@ -242,12 +243,37 @@ void PluginHost::Impl::WatchdogLoop() {
       q.hang_reported = true;
       count_hang(q.plugin, id, true, q.action);
     }
+    // Frames a plugin has kept queued or held past the same timeout (docs/plugins.md,
+    // "Frames"): taken back so the clock moves on, and counted like an unanswered request.
+    for (FrameHang& f : frames_.Expire(now, answer_timeout)) {
+      for (size_t i = 0; i < plugins_.size(); ++i) {
+        if (plugins_[i]->info.id != f.subscriber) continue;
+        count_hang(i, RequestId{}, true, "");
+        hangs.back().frames = std::move(f);
+        break;
+      }
+    }
     if (hangs.empty()) continue;
     l.unlock();
     for (const Hang& h : hangs) {
       const Loaded& p = *plugins_[h.plugin];
       std::string ms = std::to_string(options_.hang_timeout.count());
-      if (h.unanswered) {
+      if (!h.frames.frame_ids.empty()) {
+        nlohmann::json ids = h.frames.frame_ids;
+        Emit(Notice{NoticeKind::kHang,
+                    p.info.id,
+                    std::nullopt,
+                    "plugin '" + p.info.id + "' kept " + std::to_string(h.frames.frame_ids.size()) +
+                        " frame(s) of camera '" + h.frames.camera + "' untaken or unreleased for " +
+                        std::to_string(answer_timeout.count()) + " ms (wall clock; hang " +
+                        std::to_string(h.hangs) + " of " + std::to_string(options_.max_hangs) +
+                        " allowed); the host took them back so virtual time moves on",
+                    {{"hangs", h.hangs},
+                     {"max_hangs", options_.max_hangs},
+                     {"camera", h.frames.camera},
+                     {"frames", ids},
+                     {"waited_ms", answer_timeout.count()}}});
+      } else if (h.unanswered) {
         std::string ams = std::to_string(answer_timeout.count());
         Emit(Notice{NoticeKind::kHang,
                     p.info.id,
@@ -274,7 +300,7 @@ void PluginHost::Impl::WatchdogLoop() {
       if (h.disabled) {
         Emit(Notice{NoticeKind::kDisabled,
                     p.info.id,
-                    h.id,
+                    h.frames.frame_ids.empty() ? std::optional<RequestId>(h.id) : std::nullopt,
                     "plugin '" + p.info.id + "' disabled after " + std::to_string(h.hangs) +
                         " hangs; its actions now fail at once",
                     {{"hangs", h.hangs}}});

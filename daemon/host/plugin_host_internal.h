@@ -82,6 +82,7 @@ class PluginHost::Impl {
     // clock extension, and what the host tells it about itself.
     const void* (*get_extension)(const hrc_plugin*, const char*) = nullptr;
     const hrc_plugin_clock* clock = nullptr;
+    const hrc_plugin_frames_sink* frames_sink = nullptr;  // hrc.frames-sink/1, or none
     std::string library_id;
     hrc_host_info host_info{};
     hrc_status (*start)(const hrc_plugin*, hrc_request_id, const char*, const char*, size_t,
@@ -165,6 +166,9 @@ class PluginHost::Impl {
   std::vector<RequestId> Waiting() const;
   VTime NextWake() const;
   size_t AdvanceClock(VTime t);
+  FrameService& frames() { return frames_; }
+  size_t NotifyFrames();
+  uint64_t FlushFrameDrops();
 
  private:
   Status LoadFile(const std::filesystem::path& file);
@@ -195,6 +199,21 @@ class PluginHost::Impl {
   static void SvcFrameRelease(void* ctx, uint64_t frame_id);
   static const void* SvcGetExtension(void* ctx, const char* id);
   static hrc_status SvcWait(void* ctx, hrc_request_id id, hrc_vtime until);
+  // hrc.frames/1 (plugin_host_frames.cc). ctx is a Loaded*.
+  static hrc_status SvcAddCamera(void* ctx, const hrc_camera_desc* desc);
+  static uint32_t SvcSubscribers(void* ctx, const char* camera);
+  static hrc_status SvcAcquire(void* ctx, const char* camera, hrc_frame_buffer* out);
+  static hrc_status SvcPublish(void* ctx, uint64_t slot, hrc_vtime vtime, const double* pose,
+                               uint64_t* frame_id);
+  static hrc_status SvcAbandon(void* ctx, uint64_t slot);
+  static hrc_status SvcSubscribe(void* ctx, const char* camera);
+  static hrc_status SvcUnsubscribe(void* ctx, const char* camera);
+  static hrc_status SvcNext(void* ctx, const char* camera, uint64_t* frame_id);
+  static hrc_status SvcCamera(void* ctx, const char* camera, hrc_camera_desc* out);
+  static const char* SvcCameraAt(void* ctx, uint32_t index);
+  static const hrc_host_frames kFramesExt;
+  // A failed frames call logged for the plugin (a kLog notice at WARN), its status returned.
+  hrc_status FramesError(const Loaded& p, const Status& s);
 
   const HostOptions options_;
   HostSink* const sink_;  // not owned; outlives the host
@@ -216,6 +235,9 @@ class PluginHost::Impl {
   std::atomic<bool> closed_{false};       // plugin calls refused once set
   std::vector<std::thread> workers_;
   std::thread watchdog_;
+  // The frame rings (daemon/host/frames.h). ~Impl destroys every instance (Shutdown) before
+  // any member, so no plugin outlives the slots it may still read.
+  FrameService frames_{options_.frames};
 };
 
 }  // namespace hrc::host

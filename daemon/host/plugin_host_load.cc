@@ -355,6 +355,12 @@ Status PluginHost::Impl::CreateInstance(size_t lib, const std::string& id) {
     if (clock != nullptr && clock->size >= kClockEnd && clock->advanced != nullptr) {
       lp->clock = clock;
     }
+    const auto* sinkx = static_cast<const hrc_plugin_frames_sink*>(
+        lp->get_extension(inst, HRC_EXT_FRAMES_SINK));
+    constexpr size_t kSinkEnd = offsetof(hrc_plugin_frames_sink, frames_ready) + sizeof(void*);
+    if (sinkx != nullptr && sinkx->size >= kSinkEnd && sinkx->frames_ready != nullptr) {
+      lp->frames_sink = sinkx;
+    }
   }
   if (lp->is_world) {
     constexpr size_t kWorldV10 = offsetof(hrc_world, resume) + sizeof(void*);
@@ -419,6 +425,7 @@ void PluginHost::Impl::Shutdown() {
     Loaded& p = **it;
     if (p.inst != nullptr) p.inst->destroy(p.inst);
     p.inst = nullptr;
+    frames_.RemoveSubscriber(p.info.id);
   }
   plugins_.clear();
   // deinit after the last instance of a library is destroyed, then unload (ABI 1.1).

@@ -168,17 +168,7 @@ int PluginHost::Impl::SvcIsCancelled(void* ctx, hrc_request_id cid) {
   return it->second.cancelled ? 1 : 0;
 }
 
-hrc_status PluginHost::Impl::SvcFrameGet(void* ctx, uint64_t frame_id, hrc_frame* out) {
-  (void)ctx;
-  (void)frame_id;
-  (void)out;
-  return HRC_E_UNSUPPORTED;
-}
-
-void PluginHost::Impl::SvcFrameRelease(void* ctx, uint64_t frame_id) {
-  (void)ctx;
-  (void)frame_id;
-}
+// frame_get / frame_release: plugin_host_frames.cc.
 
 const void* PluginHost::Impl::SvcGetExtension(void* ctx, const char* id) {
   auto* p = static_cast<Loaded*>(ctx);
@@ -189,6 +179,7 @@ const void* PluginHost::Impl::SvcGetExtension(void* ctx, const char* id) {
     static const hrc_host_streaming kStreaming = {sizeof(hrc_host_streaming), &SvcWait};
     return &kStreaming;
   }
+  if (e == HRC_EXT_FRAMES) return &kFramesExt;
   return nullptr;  // unknown id or revision
 }
 

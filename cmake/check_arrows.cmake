@@ -5,7 +5,8 @@
 # Each rule names a folder and the include prefixes its files may use ("hrc/" is the
 # installed API). System headers (<...>) are not checked. A known crossing that a later
 # issue removes is listed in _known with its reason; a new crossing fails, naming the
-# file, the line and the rule.
+# file, the line and the rule. The CMake files are checked too: no daemon target
+# (hrcd, hrcctl, the daemon's libraries) compiles or links code of plugins/ or sim/.
 if(NOT DEFINED ROOT)
   message(FATAL_ERROR "usage: cmake -DROOT=<source dir> -P check_arrows.cmake")
 endif()
@@ -14,23 +15,22 @@ endif()
 set(_rules
   "api/include|hrc/"
   "store|hrc/,store/"
-  "daemon/model|hrc/,daemon/model/"
-  "daemon/host|hrc/,daemon/host/,abi_golden_offsets.h"
+  "cell|hrc/,cell/"
+  "daemon/model|hrc/,cell/,daemon/model/"
+  "daemon/host|hrc/,cell/,daemon/host/,abi_golden_offsets.h"
   "daemon/rpc|hrc/,daemon/rpc/"
-  "daemon/core|hrc/,store/,daemon/"
-  "daemon/ctl|hrc/,store/,daemon/"
-  "plugins/speech|hrc/,plugins/speech/"
-  "plugins/allocation|hrc/,plugins/allocation/"
-  "sim/script|hrc/,sim/script/"
-  "sim/crusher|hrc/,sim/crusher/"
+  "daemon/frames|hrc/,store/,daemon/frames/,daemon/host/frames.h"
+  "daemon/core|hrc/,store/,cell/,daemon/"
+  "daemon/ctl|hrc/,store/,cell/,daemon/"
+  "plugins/speech|hrc/,cell/,plugins/speech/"
+  "plugins/allocation|hrc/,cell/,plugins/allocation/"
+  "sim/script|hrc/,cell/,sim/script/"
+  "sim/crusher|hrc/,cell/,sim/crusher/"
   "examples|hrc/"
 )
 
 # file | include prefix | why it is still allowed
 set(_known
-  "daemon/ctl/ctl_alloc.cc|plugins/allocation/|hrcctl's allocation reports link the allocator, the cell part of issue 10 replaces it"
-  "sim/crusher/crusher.h|plugins/allocation/cell.h|the cell description lives in the allocation plugin until the cell part (issue 10)"
-  "sim/crusher/crusher_world.cc|plugins/allocation/cell.h|as crusher.h (issue 10)"
   "plugins/allocation/alloc_replay_test.cc|daemon/core/|a cross-module replay test that belongs in tests/"
 )
 
@@ -74,13 +74,54 @@ foreach(rule IN LISTS _rules)
   endforeach()
 endforeach()
 
+# Link arrows: no daemon target compiles or links plugin code (hrcctl re-runs a plugin
+# through the recorded .so, docs/architecture.md "Restart and replay"). A CMake file under
+# plugins/ or sim/ may not add sources or libraries to a daemon target, and a CMake file
+# under daemon/ may not link a library that plugins/ or sim/ define.
+set(_daemon_targets hrcd hrcctl hrc_core hrc_host hrc_rpc hrc_model hrc_store hrc_api hrc_frames)
+file(GLOB_RECURSE _part_cmake RELATIVE "${ROOT}"
+     "${ROOT}/plugins/*CMakeLists.txt" "${ROOT}/plugins/*.cmake"
+     "${ROOT}/sim/*CMakeLists.txt" "${ROOT}/sim/*.cmake")
+set(_part_libs "")
+foreach(f IN LISTS _part_cmake)
+  math(EXPR _checked "${_checked} + 1")
+  file(READ "${ROOT}/${f}" _text)
+  string(REGEX MATCHALL "(add_library|hrc_add_plugin)\\([ \t\n]*[A-Za-z0-9_]+" _defs "${_text}")
+  foreach(d IN LISTS _defs)
+    string(REGEX REPLACE ".*\\([ \t\n]*" "" _lib "${d}")
+    list(APPEND _part_libs "${_lib}")
+  endforeach()
+  string(REGEX MATCHALL "target_(sources|link_libraries)\\([ \t\n]*[A-Za-z0-9_]+" _uses "${_text}")
+  foreach(u IN LISTS _uses)
+    string(REGEX REPLACE ".*\\([ \t\n]*" "" _tgt "${u}")
+    list(FIND _daemon_targets "${_tgt}" _at)
+    if(NOT _at EQUAL -1)
+      list(APPEND _violations "${f}: ${u}... — plugins/ and sim/ may not add sources or libraries to the daemon's target ${_tgt}")
+    endif()
+  endforeach()
+endforeach()
+file(GLOB_RECURSE _daemon_cmake RELATIVE "${ROOT}"
+     "${ROOT}/daemon/*CMakeLists.txt" "${ROOT}/daemon/*.cmake")
+foreach(f IN LISTS _daemon_cmake)
+  math(EXPR _checked "${_checked} + 1")
+  file(READ "${ROOT}/${f}" _text)
+  string(REGEX MATCHALL "target_link_libraries\\([^)]*\\)" _links "${_text}")
+  foreach(l IN LISTS _links)
+    foreach(lib IN LISTS _part_libs)
+      if(l MATCHES "[ \t\n]${lib}[ \t\n)]")
+        list(APPEND _violations "${f}: links ${lib} — the daemon links no library of plugins/ or sim/")
+      endif()
+    endforeach()
+  endforeach()
+endforeach()
+
 if(_checked EQUAL 0)
   message(FATAL_ERROR "arrows: no source files found under ${ROOT}")
 endif()
 if(_violations)
   list(LENGTH _violations _n)
   string(REPLACE ";" "\n  " _text "${_violations}")
-  message(FATAL_ERROR "arrows: ${_n} include(s) cross a line (docs/architecture.md, "
+  message(FATAL_ERROR "arrows: ${_n} include(s) or link(s) cross a line (docs/architecture.md, "
                       "\"Parts and arrows\"):\n  ${_text}")
 endif()
-message(STATUS "arrows: ${_checked} files, every include within its part's arrows")
+message(STATUS "arrows: ${_checked} files, every include and link within its part's arrows")

@@ -1,6 +1,9 @@
 // daemon/core/replay.cc — Fold() and Replay(): see replay.h.
 #include "daemon/core/replay.h"
 
+#include <algorithm>
+#include <cstdint>
+
 #include "store/scan.h"
 
 namespace hrc::core {
@@ -77,9 +80,69 @@ std::map<std::string, PureRerun>& Registry() {
 struct Issued {
   std::string action;
   nlohmann::json args;
+  std::string plugin;  // the Rerunner's plugin for it ("" = a PureRerun hook's only)
+  int64_t deadline = INT64_MAX;
+  int64_t vtime = 0;
 };
 
+// RFC 6901: '~' -> "~0", '/' -> "~1".
+std::string PointerToken(const std::string& key) {
+  std::string out;
+  for (char c : key) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::optional<JsonDifference> Walk(const nlohmann::json& a, const nlohmann::json& b,
+                                   const std::string& path) {
+  if (a.is_object() && b.is_object()) {
+    auto ia = a.begin(), ib = b.begin();  // both in key order (std::map)
+    while (ia != a.end() || ib != b.end()) {
+      if (ib == b.end() || (ia != a.end() && ia.key() < ib.key())) {
+        return JsonDifference{path + "/" + PointerToken(ia.key()), *ia, nullptr, true, false};
+      }
+      if (ia == a.end() || ib.key() < ia.key()) {
+        return JsonDifference{path + "/" + PointerToken(ib.key()), nullptr, *ib, false, true};
+      }
+      if (auto d = Walk(*ia, *ib, path + "/" + PointerToken(ia.key()))) return d;
+      ++ia;
+      ++ib;
+    }
+    return std::nullopt;
+  }
+  if (a.is_array() && b.is_array()) {
+    const size_t n = std::min(a.size(), b.size());
+    for (size_t i = 0; i < n; ++i) {
+      if (auto d = Walk(a[i], b[i], path + "/" + std::to_string(i))) return d;
+    }
+    if (a.size() > n)
+      return JsonDifference{path + "/" + std::to_string(n), a[n], nullptr, true, false};
+    if (b.size() > n)
+      return JsonDifference{path + "/" + std::to_string(n), nullptr, b[n], false, true};
+    return std::nullopt;
+  }
+  // Leaves, or a type change: equal only with the same type and canonical encoding.
+  if (a.type() == b.type() && a.dump() == b.dump()) return std::nullopt;
+  return JsonDifference{path, a, b, true, true};
+}
+
+std::string Shown(const nlohmann::json& v, bool present) {
+  return present ? v.dump() : std::string("(absent)");
+}
+
 }  // namespace
+
+std::optional<JsonDifference> FirstJsonDifference(const nlohmann::json& recorded,
+                                                  const nlohmann::json& rerun) {
+  return Walk(recorded, rerun, "");
+}
 
 void RegisterPureRerun(const std::string& action, PureRerun hook) {
   Registry()[action] = std::move(hook);
@@ -166,14 +229,20 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
             auto lm = model::LoadModelText(
                 rs->model_text, "run_start@" + std::to_string(r.seq), "",
                 rs->tasks_text.empty() ? std::nullopt : std::optional<std::string>(rs->tasks_text));
-            if (!lm.ok()) return lm.status().Prefixed("seq " + std::to_string(r.seq) +
-                                                      ": the recorded model does not load");
+            if (!lm.ok())
+              return lm.status().Prefixed("seq " + std::to_string(r.seq) +
+                                          ": the recorded model does not load");
             m = *lm;
             loaded.emplace(key, m);
           }
         }
         state = model::InitialState(*m);
         in = StartInput(r.seq, rs->vtime);
+        issued.clear();  // a new run cancels every request of the last one
+        if (options.rerunner) {
+          Status st = options.rerunner->BeginRun(*rs, r.seq);
+          if (!st.ok()) return st;
+        }
       } else {
         if (m == nullptr) {
           return InvalidArgument("seq " + std::to_string(r.seq) + ": " +
@@ -186,6 +255,38 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
           if (is != issued.end()) {
             const Issued req = std::move(is->second);
             issued.erase(is);
+            // Through the plugin: a timeout is the core's, not an answer to compare, and an
+            // answer the core made (a failed dispatch, source "core") is not the plugin's.
+            if (!req.plugin.empty() && e->outcome != "timeout" && e->source == req.plugin) {
+              RerunRequest q{e->request.ToString(), req.action, req.args, req.deadline, req.vtime};
+              auto ans = options.rerunner->Rerun(req.plugin, q);
+              RerunCheck c;
+              c.seq = r.seq;
+              c.request = q.id;
+              c.action = req.action;
+              c.plugin = req.plugin;
+              const std::string where = "seq " + std::to_string(r.seq) + " (request " + q.id + " " +
+                                        req.action + ", " + req.plugin + ")";
+              if (!ans.ok()) {
+                c.same = false;
+                c.difference.recorded = {{"outcome", e->outcome}, {"result", e->result}};
+                c.difference.rerun_present = false;
+                c.message = where + ": no answer from the re-run: " + ans.status().message();
+              } else {
+                const nlohmann::json rec = {{"outcome", e->outcome}, {"result", e->result}};
+                const nlohmann::json now = {{"outcome", ans->outcome}, {"result", ans->result}};
+                if (auto d = FirstJsonDifference(rec, now)) {
+                  c.same = false;
+                  c.difference = *d;
+                  c.message = where + ": differs at " + d->path + ": recorded " +
+                              Shown(d->recorded, d->recorded_present) + ", re-run " +
+                              Shown(d->rerun, d->rerun_present);
+                }
+              }
+              ++rep.reruns_checked;
+              if (!c.same) ++rep.rerun_differences;
+              rep.reruns.push_back(std::move(c));
+            }
             auto hook = options.pure_reruns.find(req.action);
             std::optional<nlohmann::json> again;
             if (e->outcome == "ok" && hook != options.pure_reruns.end() && hook->second)
@@ -221,12 +322,18 @@ Result<ReplayReport> Replay(const NextRecord& next, const ReplayOptions& options
       expected = ToJson(s);
       if (!what_if) expected_bytes = Encode(*expected);
       expected_for = r.seq;
-      if (!options.pure_reruns.empty() && expected->contains("requests")) {
+      if ((!options.pure_reruns.empty() || options.rerunner) && expected->contains("requests")) {
         for (const auto& q : (*expected)["requests"]) {
           if (!q.is_object() || !q.contains("id") || !q["id"].is_string()) continue;
           std::string action = q.value("action", std::string());
-          if (!options.pure_reruns.count(action)) continue;
-          issued[q["id"].get<std::string>()] = {action, q.value("args", nlohmann::json())};
+          std::optional<std::string> plugin;
+          if (options.rerunner) plugin = options.rerunner->PluginFor(action);
+          if (!plugin && !options.pure_reruns.count(action)) continue;
+          const nlohmann::json& dl =
+              q.contains("deadline_vtime_ns") ? q["deadline_vtime_ns"] : nlohmann::json();
+          issued[q["id"].get<std::string>()] = {
+              action, q.value("args", nlohmann::json()), plugin.value_or(""),
+              dl.is_number_integer() ? dl.get<int64_t>() : INT64_MAX, s.vtime};
         }
         for (const auto& c : expected->value("requests_cancelled", nlohmann::json::array()))
           if (c.is_string()) issued.erase(c.get<std::string>());

@@ -8,10 +8,14 @@
 // field in canonical encoding with the recorded one; the first divergence is
 // reported with its seq, both values and the state before it.
 //
-// Replay also re-runs pure plugins: for every ok action_result of a request whose
-// action has a PureRerun hook (found from the step record that issued the request id)
-// it compares the recorded result with the hook's; a difference is a divergence at the
-// action_result's seq, field "result.<first differing field>".
+// Replay also re-runs pure plugins through the ABI (docs/architecture.md, "Restart and
+// replay"): with a Rerunner (daemon/core/rerun.h loads the recorded .so files), every
+// action_result of a request whose action a re-runnable plugin served (hrc.replay/1,
+// recorded in the run start) is answered again from the step record that issued it, and
+// the outcome and result are diffed: each is a RerunCheck in the report, "same" or the
+// first differing JSON path with both values. A difference does not stop the fold.
+// An in-process PureRerun hook per action (tests) is compared the same way but stops the
+// replay as a divergence at the action_result's seq, field "result.<first field>".
 //
 // Thread: pure functions; Replay reads through the callback it is given.
 #pragma once
@@ -20,10 +24,10 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
+#include <vector>
 
 #include "daemon/core/events.h"
 #include "daemon/model/model.h"
@@ -61,8 +65,63 @@ using PureRerun = std::function<std::optional<nlohmann::json>(
 void RegisterPureRerun(const std::string& action, PureRerun hook);
 std::map<std::string, PureRerun> RegisteredPureReruns();
 
+// The first place where two JSON values differ, walking objects in key order and arrays
+// by index. `path` is a JSON Pointer (RFC 6901: "/answer/starts/0/task", "" for the whole
+// value); a key or element present on one side only has `*_present` false there.
+struct JsonDifference {
+  std::string path;
+  nlohmann::json recorded, rerun;
+  bool recorded_present = true, rerun_present = true;
+};
+// nullopt when equal (numbers compare by value and type: 1 and 1.0 differ, as their
+// canonical encodings do).
+std::optional<JsonDifference> FirstJsonDifference(const nlohmann::json& recorded,
+                                                  const nlohmann::json& rerun);
+
+// One recorded request of a re-runnable action, as replay re-sends it: the step record
+// that issued it gives everything.
+struct RerunRequest {
+  std::string id;  // "seq.index", the recorded request id
+  std::string action;
+  nlohmann::json args = nlohmann::json::object();
+  int64_t deadline = INT64_MAX;  // deadline_vtime_ns of the step (INT64_MAX: none)
+  int64_t vtime = 0;             // the issuing step's virtual time: the plugin's now_vtime
+};
+
+// What the plugin answered: "ok" | "failure" | "timeout" and the result object.
+struct RerunAnswer {
+  std::string outcome;
+  nlohmann::json result = nlohmann::json::object();
+};
+
+// Re-runs recorded requests through plugins. BeginRun is called at every run_start; an
+// error there (a recorded file gone or changed) fails the replay. PluginFor says which
+// plugin re-runs a request of `action` in the current run (nullopt: not re-run); Rerun
+// answers one request, an error meaning "no answer" (it is reported as a difference).
+class Rerunner {
+ public:
+  virtual ~Rerunner() = default;
+  virtual Status BeginRun(const RunStart& run_start, uint64_t seq) = 0;
+  virtual std::optional<std::string> PluginFor(const std::string& action) const = 0;
+  virtual Result<RerunAnswer> Rerun(const std::string& plugin, const RerunRequest& request) = 0;
+};
+
+// The verdict on one re-run request.
+struct RerunCheck {
+  uint64_t seq = 0;     // the recorded action_result
+  std::string request;  // its request id, "seq.index"
+  std::string action;
+  std::string plugin;
+  bool same = true;
+  // When not the same: the first differing JSON pointer into {outcome, result}
+  // ("/outcome", "/result/answer/starts/0"; "" with `message` when there was no answer),
+  // and both values there (JsonDifference's presence flags).
+  JsonDifference difference;
+  std::string message;  // one line for people when not the same
+};
+
 struct ReplayOptions {
-  std::optional<uint64_t> until;           // stop after this seq and report the state
+  std::optional<uint64_t> until;  // stop after this seq and report the state
   // What-if: fold under this model instead. Its step records are compared without
   // `state_hash` (the canonical state encodes the model's hash, so every hash
   // differs); a divergence is then a difference in behaviour.
@@ -70,26 +129,30 @@ struct ReplayOptions {
   // action -> hook, called for every ok action_result of a request of that action.
   // Default: the registered hooks (RegisteredPureReruns()) when the options are made.
   std::map<std::string, PureRerun> pure_reruns = RegisteredPureReruns();
+  // Re-runs the requests of re-runnable plugins (not owned; nullptr: none are re-run).
+  Rerunner* rerunner = nullptr;
 };
 
 struct Divergence {
-  uint64_t seq = 0;           // the recorded record that differs
-  std::string field;          // first differing top-level field, e.g. "requests"
-  nlohmann::json recorded;    // its recorded value (the whole record if no field)
-  nlohmann::json recomputed;  // and what the fold gives
+  uint64_t seq = 0;             // the recorded record that differs
+  std::string field;            // first differing top-level field, e.g. "requests"
+  nlohmann::json recorded;      // its recorded value (the whole record if no field)
+  nlohmann::json recomputed;    // and what the fold gives
   nlohmann::json state_before;  // StateJson before the input
-  std::string message;        // one line for people
+  std::string message;          // one line for people
 };
 
 struct ReplayReport {
   uint64_t records = 0;
-  uint64_t inputs = 0;       // inputs and run starts folded
+  uint64_t inputs = 0;  // inputs and run starts folded
   uint64_t steps_checked = 0;
-  uint64_t reruns_checked = 0;  // action_results re-run through a PureRerun hook
+  uint64_t reruns_checked = 0;     // action_results re-run (PureRerun hooks and the Rerunner)
+  std::vector<RerunCheck> reruns;  // the Rerunner's, in log order
+  uint64_t rerun_differences = 0;  // of them, not the same
   uint64_t last_seq = 0;
   uint64_t runs = 0;
   std::optional<Divergence> divergence;  // the first one; replay stops there
-  nlohmann::json state;      // StateJson after the last folded record (or at --until)
+  nlohmann::json state;                  // StateJson after the last folded record (or at --until)
   std::string state_hash;
 };
 

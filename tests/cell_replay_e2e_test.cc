@@ -8,7 +8,8 @@
 //  - a restart after an object's weight changed is refused, naming the description's hash;
 //  - after the run the cell files are deleted or changed (agents, objects, tasks, models),
 //    and `hrcctl replay DIR --verify` still passes, and the recorded description is still
-//    the one the run used.
+//    the one the run used; the allocation results are re-run (through the recorded .so,
+//    whose plugin gets the recorded description from hrc.cell/1).
 // The config tree is a copy of the shipped config/ in the test's directory, so deleting
 // its files touches nothing else.
 #include <gtest/gtest.h>
@@ -162,6 +163,16 @@ TEST_F(CellReplay, TheRunUsesTheRecordedDescriptionAndReplayNeedsNoCellFile) {
                                 dir_ / "replay.out", &out);
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("replay ok"), std::string::npos) << out;
+  // The allocation results were re-run through the recorded .so (docs/plugins.md,
+  // "Re-runnable actions"), whose plugin got the recorded description from hrc.cell/1: its
+  // config_dir never existed and the files are gone.
+  const int jrc = e2e::RunHrcctl(bin_, "replay " + (dir_ / "data").string() + " --verify --json",
+                                 dir_ / "replay.json", &out);
+  EXPECT_EQ(jrc, 0) << out;
+  const json rep = json::parse(
+      out.substr(out.rfind("\n{") == std::string::npos ? 0 : out.rfind("\n{") + 1), nullptr, false);
+  ASSERT_TRUE(rep.is_object()) << out;
+  EXPECT_GT(rep.value("reruns_checked", 0), 0) << out;
   // And the record still gives the description the run used.
   auto again = RecordedCell(*rs, 1);
   ASSERT_TRUE(again.ok()) << again.status().ToString();

@@ -192,6 +192,14 @@ inline ::testing::AssertionResult WriteCrusherCell(const std::string& src,
       return ::testing::AssertionFailure() << "crusher.yaml: expected two `config_dir: ..`";
     }
   }
+  // The description: section's files (docs/cell.md), relative to the cell file.
+  for (const std::string from : {"../agents/", "../agents/", "../objects/"}) {
+    if (!replace_once(&cell, " " + from, " " + (config / from.substr(3)).string()) &&
+        !replace_once(&cell, "[" + from, "[" + (config / from.substr(3)).string()))
+      return ::testing::AssertionFailure() << "crusher.yaml: no `" << from << "` in description:";
+  }
+  if (!replace_once(&cell, "tasks: crusher/", "tasks: " + (config / "cells/crusher").string() + "/"))
+    return ::testing::AssertionFailure() << "crusher.yaml: no `tasks: crusher/` in description:";
   if (!replace_once(&cell, "policy: greedy", "policy: " + policy))
     return ::testing::AssertionFailure() << "crusher.yaml: no `policy: greedy`";
   std::ofstream(dir / "crusher.yaml") << cell;

@@ -1,7 +1,7 @@
 # daemon/core/ — hrc_core (events, config, the core loop, replay, the rpc Backend)
 # and the hrcd binary.
-set(_core_sources events.cc config.cc)
-set(_core_libs hrc_api nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog
+set(_core_sources events.cc config.cc cell_record.cc)
+set(_core_libs hrc_api hrc_cell nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog
     Threads::Threads)
 set(_core_full FALSE)
 if(TARGET hrc_store AND TARGET hrc_model AND TARGET hrc_host AND TARGET hrc_rpc)
@@ -22,7 +22,7 @@ set_property(SOURCE config.cc APPEND PROPERTY COMPILE_DEFINITIONS
              HRCD_DEFAULT_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/lib/hrcd/plugins")
 
 hrc_test(core_events_test SOURCES events_test.cc LIBS hrc_core TIMEOUT 60)
-hrc_test(core_config_test SOURCES config_test.cc LIBS hrc_core TIMEOUT 60)
+hrc_test(core_config_test SOURCES config_test.cc cell_record_test.cc LIBS hrc_core TIMEOUT 60)
 hrc_fuzz(config_fuzz SOURCES config_fuzz.cc LIBS hrc_core)
 
 if(_core_full)

@@ -129,6 +129,10 @@ std::string DurabilityName(Durability d) {
   return "always";
 }
 
+std::string CellConfig::DescriptionJson() const {
+  return description_json.empty() ? hrc::cell::CanonicalJson(description) : description_json;
+}
+
 std::optional<std::string> CellConfig::RouteFor(const std::string& action) const {
   const Route* best = nullptr;
   size_t best_len = 0;
@@ -595,13 +599,8 @@ nlohmann::json DaemonConfig::ToJson() const {
                {"plugins", cell.plugin_config},
                {"worlds", cell.world_plugins},
                {"seeds", cell.seeds},
-               {"description", nlohmann::json::parse(cell.description_json.empty()
-                                                         ? hrc::cell::CanonicalJson(cell.description)
-                                                         : cell.description_json)},
-               {"description_sha256", hrc::cell::Sha256Hex(
-                                          cell.description_json.empty()
-                                              ? hrc::cell::CanonicalJson(cell.description)
-                                              : cell.description_json)}};
+               {"description", nlohmann::json::parse(cell.DescriptionJson())},
+               {"description_sha256", hrc::cell::Sha256Hex(cell.DescriptionJson())}};
   return j;
 }
 

@@ -60,6 +60,8 @@ struct CellConfig {
   // served to plugins through hrc.cell/1 (docs/plugins.md). Default: empty (no section).
   hrc::cell::Description description;
   std::string description_json;  // hrc::cell::CanonicalJson(description)
+  // description_json, or the canonical JSON of `description` when it was set without it.
+  std::string DescriptionJson() const;
 
   // The plugin id routed for `action`, or nullopt.
   std::optional<std::string> RouteFor(const std::string& action) const;

@@ -34,6 +34,8 @@ host::HostOptions HostOptionsOf(const DaemonConfig& config) {
   ho.max_hangs = static_cast<int>(config.watchdog_max_hangs);
   // hrc.frames/1: lockstep in virtual time, drop-oldest under --realtime (docs/plugins.md).
   ho.frames.realtime = config.realtime;
+  // hrc.cell/1: the description loaded once with the cell file, as the run start records it.
+  ho.cell_json = config.cell.DescriptionJson();
   return ho;
 }
 
@@ -366,6 +368,39 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
         ") but the cell configures " + config.cell.model_path + " with hash " + C.model_hash +
         "; to begin a new run with the configured model start `hrcd --new-run` (or "
         "call run.new / `hrcctl run new` on a daemon running the recorded model)");
+  }
+  // The run's plugins saw the recorded cell description (hrc.cell/1) and replay serves that
+  // record: a resumed run must see the same one (docs/cell.md).
+  if (last_rs && !options.new_run) {
+    json recorded_config = last_rs->config;
+    if (!recorded_config.is_object() && C.run_start_seq > 0) {
+      // Resumed from a checkpoint, which keeps the run's hashes but not its config: read
+      // the run start itself (one record).
+      auto rd = C.store->ReadFrom(C.run_start_seq);
+      if (!rd.ok()) return rd.status();
+      store::Record r;
+      auto more = (*rd)->Next(&r);
+      if (!more.ok()) return more.status();
+      if (*more && r.type == rt::kRunStart) {
+        auto p = Decode(r.payload, r.type, r.seq);
+        if (!p.ok()) return p.status();
+        recorded_config = p->value("config", json::object());
+      }
+    }
+    const json rc = recorded_config.is_object() ? recorded_config.value("cell", json::object())
+                                                : json::object();
+    const std::string now_sha = cell::Sha256Hex(config.cell.DescriptionJson());
+    if (rc.contains("description_sha256") && rc["description_sha256"].is_string() &&
+        rc["description_sha256"].get<std::string>() != now_sha) {
+      return FailedPrecondition(
+          "the log in " + config.data_dir + " was recorded with a cell description of hash " +
+          rc["description_sha256"].get<std::string>() + " (run " + std::to_string(last_rs->run) +
+          ", seq " + std::to_string(C.run_start_seq) + ") but " + config.cell.file +
+          "'s description: (agents, objects, tasks, robots, scene, cameras) now hashes to " +
+          now_sha +
+          ": a resumed run must see the cell its run start recorded; restore the files, or "
+          "start `hrcd --new-run` to begin a new run with the changed cell");
+    }
   }
   if (last_rs) {
     C.run = last_rs->run;

@@ -8,7 +8,7 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 target_include_directories(hrc_host PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hrc_host
   PUBLIC hrc_api nlohmann_json::nlohmann_json
-  PRIVATE OpenSSL::Crypto Threads::Threads PkgConfig::XXHASH ${CMAKE_DL_LIBS})
+  PRIVATE hrc_cell OpenSSL::Crypto Threads::Threads PkgConfig::XXHASH ${CMAKE_DL_LIBS})
 
 # hrc-plugin-check FILE... : load plugins with the real host, list them, run one action.
 add_executable(hrc-plugin-check plugin_check.cc)

@@ -157,6 +157,10 @@ struct HostOptions {
   // queue bound, lockstep or realtime. A frame a plugin keeps queued or held past
   // answer_timeout is taken back by the watchdog as a hang.
   FrameOptions frames;
+  // hrc.cell/1 (docs/plugins.md, "The cell description"): the cell description's canonical
+  // JSON that every instance gets (hrcd: the config's; replay: the run start's record,
+  // daemon/core/cell_record.h). "" (the default): the host offers no hrc.cell/1.
+  std::string cell_json;
 };
 
 // What `plugins.list` shows, and the run-start record needs.

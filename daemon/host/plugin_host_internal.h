@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "cell/cell.h"
 #include "daemon/host/plugin_host.h"
 
 namespace hrc::host {
@@ -199,6 +200,9 @@ class PluginHost::Impl {
   static void SvcFrameRelease(void* ctx, uint64_t frame_id);
   static const void* SvcGetExtension(void* ctx, const char* id);
   static hrc_status SvcWait(void* ctx, hrc_request_id id, hrc_vtime until);
+  // hrc.cell/1: options_.cell_json and its SHA-256. ctx is a Loaded*.
+  static const char* SvcCellDescription(void* ctx, size_t* len);
+  static const char* SvcCellSha256(void* ctx);
   // hrc.frames/1 (plugin_host_frames.cc). ctx is a Loaded*.
   static hrc_status SvcAddCamera(void* ctx, const hrc_camera_desc* desc);
   static uint32_t SvcSubscribers(void* ctx, const char* camera);
@@ -216,6 +220,8 @@ class PluginHost::Impl {
   hrc_status FramesError(const Loaded& p, const Status& s);
 
   const HostOptions options_;
+  const std::string cell_sha256_ =
+      options_.cell_json.empty() ? "" : cell::Sha256Hex(options_.cell_json);
   HostSink* const sink_;  // not owned; outlives the host
   // Written only during Load (before threads start) and Shutdown (after they stop).
   std::vector<std::unique_ptr<Library>> libs_;

@@ -180,7 +180,22 @@ const void* PluginHost::Impl::SvcGetExtension(void* ctx, const char* id) {
     return &kStreaming;
   }
   if (e == HRC_EXT_FRAMES) return &kFramesExt;
+  if (e == HRC_EXT_CELL && !p->impl->options_.cell_json.empty()) {
+    static const hrc_host_cell kCell = {sizeof(hrc_host_cell), &SvcCellDescription,
+                                        &SvcCellSha256};
+    return &kCell;
+  }
   return nullptr;  // unknown id or revision
+}
+
+const char* PluginHost::Impl::SvcCellDescription(void* ctx, size_t* len) {
+  const std::string& j = static_cast<Loaded*>(ctx)->impl->options_.cell_json;
+  if (len != nullptr) *len = j.size();
+  return j.c_str();
+}
+
+const char* PluginHost::Impl::SvcCellSha256(void* ctx) {
+  return static_cast<Loaded*>(ctx)->impl->cell_sha256_.c_str();
 }
 
 hrc_status PluginHost::Impl::SvcWait(void* ctx, hrc_request_id cid, hrc_vtime until) {

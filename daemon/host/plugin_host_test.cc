@@ -163,6 +163,13 @@ std::string Sha256sum(const fs::path& file) {
   return std::string(buf, n);
 }
 
+// sha256sum of `bytes`, written to a file in `dir`.
+std::string Sha256sumOf(const TempDir& dir, const std::string& bytes) {
+  const fs::path f = dir.path() / "bytes.txt";
+  std::ofstream(f, std::ios::binary) << bytes;
+  return Sha256sum(f);
+}
+
 TEST(PluginHost, LoadsGoodPluginListsItAndRunsAnAction) {
   TempDir dir;
   fs::path file = dir.Copy(HRC_TP_A, "a.so", 0755);
@@ -633,6 +640,35 @@ TEST(PluginHost, ExtensionsByIdAndNullForUnknown) {
   EXPECT_EQ(c->result,
             (nlohmann::json{
                 {"info", true}, {"streaming", true}, {"unknown", false}, {"streaming_2", false}}));
+}
+
+// hrc.cell/1 serves HostOptions::cell_json and its SHA-256 to every instance; a host
+// given no description offers no hrc.cell/1 (the plugin then behaves as under an older
+// host, docs/plugins.md "The cell description").
+TEST(PluginHost, CellExtensionServesTheGivenDescription) {
+  TempDir dir;
+  dir.Copy(HRC_TP_EXT, "ext.so", 0755);
+  {
+    RecordingSink sink;
+    HostOptions o = Opts(dir);
+    o.cell_json = R"({"name":"t","tasks":[]})";
+    auto host = PluginHost::Create(o, &sink);
+    ASSERT_TRUE(host.ok()) << host.status().ToString();
+    ASSERT_TRUE((*host)->Dispatch(Req(1, "ext.cell")).ok());
+    auto c = sink.CompletionFor({1, 0});
+    ASSERT_TRUE(c);
+    EXPECT_EQ(c->result["offered"], true);
+    EXPECT_EQ(c->result["description"], nlohmann::json::parse(o.cell_json));
+    EXPECT_EQ(c->result["sha256"], Sha256sumOf(dir, o.cell_json));
+  }
+  RecordingSink sink;
+  auto host = PluginHost::Create(Opts(dir), &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  ASSERT_TRUE((*host)->Dispatch(Req(1, "ext.cell")).ok());
+  auto c = sink.CompletionFor({1, 0});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->result["offered"], false);
+  EXPECT_EQ(c->result["sha256"], "");
 }
 
 // Two instances of one library with their own ids and config sections answer their own

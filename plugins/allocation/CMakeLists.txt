@@ -9,7 +9,7 @@ add_library(hrc_alloc STATIC
   instance.cc instance_file.cc planner.cc sim.cc workload.cc)
 hrc_defaults(hrc_alloc)
 target_include_directories(hrc_alloc PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hrc_alloc PUBLIC hrc_api nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(hrc_alloc PUBLIC hrc_api hrc_cell nlohmann_json::nlohmann_json yaml-cpp)
 
 # The plugin (ABI SDK: api/include/hrc/plugin.hpp), built like any out-of-tree plugin.
 if(COMMAND hrc_add_plugin)

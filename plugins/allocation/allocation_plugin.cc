@@ -18,14 +18,19 @@
 //
 // Config section (read once, in the constructor; adapter.h lists the fields): without
 // `cell` (e.g. "{}" when the cell file has no section for this plugin) only the full form
-// works. A section that does not load (bad field, missing cell file) fails the plugin's
+// works. With it, the agents, objects and tasks come from the host's cell description
+// (hrc.cell/1, docs/cell.md); only a host that offers no hrc.cell/1 (older than this
+// one) makes the plugin read them from the section's config_dir (docs/allocation.md). A
+// section that does not load (bad field, a description without tasks) fails the plugin's
 // creation: the constructor throws, the SDK logs "plugin constructor failed: <message>"
 // and the host refuses to start ("create() returned NULL").
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
+#include "cell/cell.h"
 #include "hrc/plugin.hpp"
 #include "plugins/allocation/adapter.h"
 #include "plugins/allocation/decide.h"
@@ -39,7 +44,7 @@ class Allocation final : public hrc::sdk::Plugin {
     if (c.is_discarded() || !c.is_object())
       Refuse("hrc.allocation.hfsm: the config section is not a JSON object");
     if (!c.contains("cell") && !c.contains("config_dir")) return;  // full form only
-    auto s = hrc::alloc::SetupFromConfig(c);
+    auto s = Setup(c);
     if (!s.ok())
       Refuse("hrc.allocation.hfsm: plugins.hrc.allocation.hfsm in the cell file" +
              (c.contains("cell_dir") && c["cell_dir"].is_string()
@@ -50,6 +55,28 @@ class Allocation final : public hrc::sdk::Plugin {
   }
   Allocation(const Allocation&) = delete;
   Allocation& operator=(const Allocation&) = delete;
+
+  // The cell from the host's description (hrc.cell/1: hrcd read the files once and
+  // recorded them; replay serves the record), or — only from an older host without
+  // hrc.cell/1 — from the section's config_dir file tree (docs/allocation.md).
+  hrc::Result<hrc::alloc::AllocSetup> Setup(const nlohmann::json& c) const {
+    std::string_view desc;
+    if (!host().CellDescription(&desc)) return hrc::alloc::SetupFromConfig(c);
+    auto d = hrc::cell::FromJsonText(desc);
+    if (!d.ok()) return d.status().Prefixed("the host's cell description (hrc.cell/1)");
+    if (d->tasks.empty()) {
+      return hrc::FailedPrecondition(
+          "the cell description has no tasks: give the cell file a description: section "
+          "with agents, objects and tasks (docs/cell.md); under a host with hrc.cell/1 this "
+          "plugin reads no cell files (config_dir is for older hosts)");
+    }
+    const hrc::alloc::Cell cell = hrc::alloc::CellFromDescription(*d);
+    auto inst = hrc::alloc::InstanceFromCell(cell, hrc::alloc::WorkloadParams{});
+    if (!inst.ok()) return inst.status().Prefixed("cell " + cell.name);
+    auto s = hrc::alloc::SetupFromInstance(std::move(*inst), c);
+    if (s.ok()) s->workload_model = cell.workload;
+    return s;
+  }
 
   // Fails creation: the SDK logs "plugin constructor failed: <message>" through the host
   // (hrcd: "error [hrc.allocation.hfsm] plugin constructor failed: ...") and returns NULL.

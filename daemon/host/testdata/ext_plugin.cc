@@ -3,6 +3,7 @@
 // (docs/plugins.md, "ABI 1.1", "Streaming actions"). Actions:
 //   ext.who          ok {"instance", "library", "config"}: who the host says it is
 //   ext.host_ext     ok {"info", "streaming", "unknown"}: which host extensions are there
+//   ext.cell         ok {"offered", "description", "sha256"}: what hrc.cell/1 serves
 //   perception.watch_ticks {ticks: N}
 //                    waits on the world (hrc.streaming/1, until none) and answers ok
 //                    {"ticks": N, "at": t} at the N-th frame time it hears of: an advance
@@ -69,6 +70,14 @@ class Ext final : public hrc::sdk::Plugin {
       nlohmann::json j{{"instance", i ? i->instance_id : ""},
                        {"library", i ? i->library_id : ""},
                        {"config", nlohmann::json::parse(h.Config())}};
+      h.Complete(r.id, HRC_OUTCOME_OK, j.dump(), h.Now());
+    } else if (r.action == "ext.cell") {
+      std::string_view desc;
+      const bool offered = h.CellDescription(&desc);
+      const auto* c = h.Extension<hrc_host_cell>(HRC_EXT_CELL);
+      nlohmann::json j{{"offered", offered},
+                       {"description", offered ? nlohmann::json::parse(desc) : nlohmann::json()},
+                       {"sha256", c != nullptr ? c->sha256(h.ctx()) : ""}};
       h.Complete(r.id, HRC_OUTCOME_OK, j.dump(), h.Now());
     } else if (r.action == "ext.host_ext") {
       nlohmann::json j{{"info", h.RawExtension(HRC_EXT_HOST_INFO) != nullptr},
@@ -147,7 +156,7 @@ class Ext final : public hrc::sdk::Plugin {
   std::map<hrc_request_id, hrc_vtime, IdLess> until_;  // guarded by mu_
 };
 
-constexpr const char* kActions[] = {"ext.who", "ext.host_ext", "perception.watch_ticks",
+constexpr const char* kActions[] = {"ext.who", "ext.host_ext", "ext.cell", "perception.watch_ticks",
                                     "perception.wait_until", nullptr};
 
 }  // namespace

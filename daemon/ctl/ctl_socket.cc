@@ -184,9 +184,11 @@ void PrintStatus(const json& s) {
                 << Str(c, "published") << " published, " << Str(c, "slots_in_use") << " of "
                 << Str(s["frames"], "ring_slots") << " slots in use, " << Str(c, "dropped")
                 << " dropped";
-      for (const auto& [who, by] : c.value("drops", json::object()).items()) {
-        for (const auto& [reason, n] : by.items()) {
-          std::cout << " (" << who << ": " << rpc::DumpJson(n) << " " << reason << ")";
+      // Plain iterators: GCC 12 warns maybe-uninitialized on items() with bindings here.
+      const json drops = c.value("drops", json::object());
+      for (auto who = drops.begin(); who != drops.end(); ++who) {
+        for (auto n = who->begin(); who->is_object() && n != who->end(); ++n) {
+          std::cout << " (" << who.key() << ": " << rpc::DumpJson(*n) << " " << n.key() << ")";
         }
       }
       std::cout << "\n";

@@ -158,7 +158,7 @@ Core::Impl::Effects Core::Impl::EffectsOf(const StepRecord& s) {
 
 void Core::Impl::Release(Effects& e) {
   // Every world hears the step before its requests are dispatched, in the cell's order.
-  for (const auto& w : worlds) (void)host->Deliver(w, e.step_record);
+  if (!worlds.empty()) (void)host->DeliverWorlds(worlds, e.step_record);
   for (const auto& id : e.cancel) Cancel(id, host::Outcome::kFailure, "cancelled by the model");
   for (auto& a : e.dispatch) {
     bool to_world = false;  // a request any world answers is not waited for when settling
@@ -474,9 +474,7 @@ hrc::Status Core::Run() {
     if (!C.paused && !C.worlds.empty() && C.Advance()) continue;
     if (!C.worlds.empty() && !C.idle_told) {
       C.idle_told = true;
-      for (const auto& w : C.worlds) {
-        (void)C.host->Deliver(w, {{"kind", "idle"}, {"vtime", now_.load()}});
-      }
+      (void)C.host->DeliverWorlds(C.worlds, {{"kind", "idle"}, {"vtime", now_.load()}});
       continue;
     }
     std::unique_lock<std::mutex> lock(C.qmu);

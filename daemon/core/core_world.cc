@@ -148,7 +148,7 @@ bool Core::Impl::Advance() {
   }
   // Each world's proposals at `target` are queued, not folded, until all have run; the
   // fold sorts them by (vtime, source, ...), so the call order does not reach the log.
-  for (const auto& w : worlds) (void)host->Advance(w, target);
+  (void)host->AdvanceWorlds(worlds, target);
   // Subscribers offering hrc.frames-sink/1 hear of the frames the worlds just published.
   (void)host->NotifyFrames();
   // Then every plugin whose streaming wait is over hears the new time (hrc.clock/1), and

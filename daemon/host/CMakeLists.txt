@@ -1,6 +1,7 @@
 # daemon/host/ — the plugin host (lib hrc_host): dlopen, checks, worker pool, watchdog.
 add_library(hrc_host plugin_host.cc plugin_host_load.cc plugin_host_dispatch.cc
-            plugin_host_services.cc plugin_host_frames.cc frames.cc)
+            plugin_host_services.cc plugin_host_frames.cc frames.cc
+            world_thread.cc)
 hrc_defaults(hrc_host)
 # frames.cc: XXH3 content hashes of camera frames (libxxhash-dev, docs/plugins.md "Frames").
 find_package(PkgConfig REQUIRED)

@@ -288,26 +288,55 @@ std::vector<RequestId> PluginHost::Waiting() const { return impl_->Waiting(); }
 VTime PluginHost::NextWake() const { return impl_->NextWake(); }
 size_t PluginHost::AdvanceClock(VTime t) { return impl_->AdvanceClock(t); }
 
+// World hooks run on each world's own thread (world_thread.h); the caller waits for them.
 Status PluginHost::Deliver(const std::string& world, const nlohmann::json& record) {
-  auto w = impl_->World(world);
-  if (!w.ok()) return w.status();
-  std::string s = record.dump();
-  (*w)->world->deliver((*w)->inst, s.data(), s.size());
+  return DeliverWorlds({world}, record);
+}
+
+Status PluginHost::DeliverWorlds(const std::vector<std::string>& worlds,
+                                 const nlohmann::json& record) {
+  std::vector<Impl::Loaded*> ws;
+  for (const auto& id : worlds) {
+    auto w = impl_->World(id);
+    if (!w.ok()) return w.status();
+    ws.push_back(*w);
+  }
+  const std::string s = record.dump();
+  std::vector<uint64_t> tickets;
+  for (Impl::Loaded* w : ws) {
+    tickets.push_back(w->thread->Post([w, &s] { w->world->deliver(w->inst, s.data(), s.size()); }));
+  }
+  for (size_t i = 0; i < ws.size(); ++i) ws[i]->thread->Wait(tickets[i]);
   return Status::Ok();
 }
 
 Result<std::optional<VTime>> PluginHost::NextTime(const std::string& world) {
   auto w = impl_->World(world);
   if (!w.ok()) return w.status();
+  Impl::Loaded* p = *w;
   hrc_vtime t = 0;
-  if ((*w)->world->next_time((*w)->inst, &t) == 0) return std::optional<VTime>();
+  int has = 0;
+  p->thread->Call([&] { has = p->world->next_time(p->inst, &t); });
+  if (has == 0) return std::optional<VTime>();
   return std::optional<VTime>(t);
 }
 
-Status PluginHost::Advance(const std::string& world, VTime t) {
-  auto w = impl_->World(world);
-  if (!w.ok()) return w.status();
-  (*w)->world->advance((*w)->inst, t);
+Status PluginHost::Advance(const std::string& world, VTime t) { return AdvanceWorlds({world}, t); }
+
+Status PluginHost::AdvanceWorlds(const std::vector<std::string>& worlds, VTime t) {
+  std::vector<Impl::Loaded*> ws;
+  for (const auto& id : worlds) {
+    auto w = impl_->World(id);
+    if (!w.ok()) return w.status();
+    ws.push_back(*w);
+  }
+  // Every world steps at once, each on its own thread; what they propose is sorted by the
+  // fold, so the order in which they finish never reaches the log.
+  std::vector<uint64_t> tickets;
+  for (Impl::Loaded* w : ws) {
+    tickets.push_back(w->thread->Post([w, t] { w->world->advance(w->inst, t); }));
+  }
+  for (size_t i = 0; i < ws.size(); ++i) ws[i]->thread->Wait(tickets[i]);
   return Status::Ok();
 }
 
@@ -319,8 +348,9 @@ Status PluginHost::Resume(const std::string& world, VTime last_vtime,
     return InvalidArgument("Resume: own_events must be a JSON array, got a " +
                            std::string(own_events.type_name()));
   }
-  std::string s = own_events.dump();
-  (*w)->world->resume((*w)->inst, last_vtime, s.data(), s.size());
+  Impl::Loaded* p = *w;
+  const std::string s = own_events.dump();
+  p->thread->Call([&] { p->world->resume(p->inst, last_vtime, s.data(), s.size()); });
   return Status::Ok();
 }
 

@@ -106,9 +106,9 @@ struct Notice {
 
 // Where the host delivers everything. Implemented by the core.
 // [thread-safe]: every method may be called from any thread — worker threads, the
-// watchdog thread, plugin-owned threads, and the core thread itself (world hooks and
-// Dispatch of world actions call back synchronously) — so an implementation must
-// enqueue, never block on the core thread, and never call back into PluginHost.
+// watchdog thread, plugin-owned threads, and the worlds' threads while the core thread
+// waits for a world hook or a world's start_action — so an implementation must enqueue,
+// never block on the core thread, and never call back into PluginHost.
 class HostSink {
  public:
   virtual ~HostSink() = default;
@@ -245,7 +245,7 @@ class PluginHost {
   // queue is full (kResourceExhausted). Otherwise exactly one Completion follows via
   // the sink (immediately, as a failure, if the plugin is disabled).
   // Non-world plugins are started on a worker; world plugins ("hrc.world/1") are
-  // started synchronously on the calling thread, so that when Dispatch returns the
+  // started on the world's own thread and waited for, so that when Dispatch returns the
   // world has scheduled its answer (the quiescence rule of the world protocol).
   // [core-thread]
   Status Dispatch(ActionRequest request);
@@ -304,11 +304,17 @@ class PluginHost {
 
   // World plugins in load order (ids). [thread-safe]
   std::vector<std::string> Worlds() const;
-  // World hooks, by plugin id; kNotFound if no such world. [core-thread]
+  // World hooks, by plugin id; kNotFound if no such world. Each runs on the world's own
+  // thread (daemon/host/world_thread.h) and returns once the hook has returned, so what
+  // the world proposed from inside it is queued by then. [core-thread]
   Status Deliver(const std::string& world, const nlohmann::json& record);
   Result<std::optional<VTime>> NextTime(const std::string& world);
   Status Advance(const std::string& world, VTime t);
   Status Resume(const std::string& world, VTime last_vtime, const nlohmann::json& own_events);
+  // Deliver / Advance on several worlds at once (in parallel, each on its own thread);
+  // returns when all have returned. [core-thread]
+  Status DeliverWorlds(const std::vector<std::string>& worlds, const nlohmann::json& record);
+  Status AdvanceWorlds(const std::vector<std::string>& worlds, VTime t);
 
   class Impl;
 

@@ -70,7 +70,11 @@ Status PluginHost::Impl::Dispatch(ActionRequest request) {
     return Status::Ok();
   }
   if (p.is_world) {
-    RunStart(p.index, request.id, request.action, args, request.deadline, /*pooled=*/false);
+    // On the world's thread, and waited for: when Dispatch returns the world has
+    // scheduled its answer (the quiescence rule of the world protocol).
+    p.thread->Call([&] {
+      RunStart(p.index, request.id, request.action, args, request.deadline, /*pooled=*/false);
+    });
   } else {
     work_cv_.notify_one();
   }

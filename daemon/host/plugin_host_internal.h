@@ -20,6 +20,7 @@
 
 #include "cell/cell.h"
 #include "daemon/host/plugin_host.h"
+#include "daemon/host/world_thread.h"
 
 namespace hrc::host {
 
@@ -90,6 +91,8 @@ class PluginHost::Impl {
                         hrc_vtime) = nullptr;
     void (*cancel)(const hrc_plugin*, hrc_request_id) = nullptr;
     const hrc_world* world = nullptr;
+    // A world's own thread: its hooks, start_action and destroy run there (world_thread.h).
+    std::unique_ptr<WorldThread> thread;
     std::string config_json;
     hrc_host services{};
     Health health = Health::kOk;  // guarded by Impl::mu_

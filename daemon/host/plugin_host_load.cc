@@ -355,8 +355,8 @@ Status PluginHost::Impl::CreateInstance(size_t lib, const std::string& id) {
     if (clock != nullptr && clock->size >= kClockEnd && clock->advanced != nullptr) {
       lp->clock = clock;
     }
-    const auto* sinkx = static_cast<const hrc_plugin_frames_sink*>(
-        lp->get_extension(inst, HRC_EXT_FRAMES_SINK));
+    const auto* sinkx =
+        static_cast<const hrc_plugin_frames_sink*>(lp->get_extension(inst, HRC_EXT_FRAMES_SINK));
     constexpr size_t kSinkEnd = offsetof(hrc_plugin_frames_sink, frames_ready) + sizeof(void*);
     if (sinkx != nullptr && sinkx->size >= kSinkEnd && sinkx->frames_ready != nullptr) {
       lp->frames_sink = sinkx;
@@ -372,6 +372,7 @@ Status PluginHost::Impl::CreateInstance(size_t lib, const std::string& id) {
                              " but its instance lacks the world hooks (deliver, next_time, "
                              "advance, resume)");
     }
+    lp->thread = std::make_unique<WorldThread>(lp->info.id);
   } else {
     lp->world = nullptr;
   }
@@ -423,7 +424,16 @@ void PluginHost::Impl::Shutdown() {
   // Destroy in reverse load order, then unload.
   for (auto it = plugins_.rbegin(); it != plugins_.rend(); ++it) {
     Loaded& p = **it;
-    if (p.inst != nullptr) p.inst->destroy(p.inst);
+    if (p.inst != nullptr) {
+      // A world is destroyed on its own thread (resources bound to the thread its hooks
+      // ran on, such as a rendering context, are released there), then the thread ends.
+      if (p.thread) {
+        p.thread->Call([&p] { p.inst->destroy(p.inst); });
+      } else {
+        p.inst->destroy(p.inst);
+      }
+    }
+    if (p.thread) p.thread->Stop();
     p.inst = nullptr;
     frames_.RemoveSubscriber(p.info.id);
   }

@@ -8,9 +8,11 @@
 #include "daemon/host/plugin_host.h"
 
 #include <gtest/gtest.h>
+#include <pthread.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -523,7 +525,10 @@ TEST(PluginHost, WatchdogMarksHungPluginAndStopsDispatchAfterMaxHangs) {
   EXPECT_NE(c3->result["error"].get<std::string>().find("disabled"), std::string::npos);
 }
 
-TEST(PluginHost, WorldHooksPassThroughOnTheCallingThread) {
+// Every hook of a world, its start_action and its destroy run on the world's own thread
+// (named "w:" + its id), never on the caller's: the caller waits, so what the hook proposed
+// is queued when the call returns (docs/architecture.md, "Threads of hrcd").
+TEST(PluginHost, WorldHooksRunOnTheWorldsOwnThread) {
   TempDir dir;
   dir.Copy(HRC_TP_WORLD, "world.so", 0755);
   RecordingSink sink;
@@ -556,6 +561,50 @@ TEST(PluginHost, WorldHooksPassThroughOnTheCallingThread) {
   EXPECT_EQ(s->result["delivered"], 1);
   EXPECT_EQ(s->result["resumed_last"], 100);
   EXPECT_EQ(s->result["resumed_events"], 3);
+  char caller[16] = {0};
+  pthread_getname_np(pthread_self(), caller, sizeof caller);
+  ASSERT_NE(std::string(caller), "w:test.world");
+  const nlohmann::json want = {{"advance", "w:test.world"},
+                               {"deliver", "w:test.world"},
+                               {"next_time", "w:test.world"},
+                               {"resume", "w:test.world"},
+                               {"start_action", "w:test.world"}};
+  EXPECT_EQ(s->result["threads"], want);
+}
+
+// The worlds of one cell step at once: AdvanceWorlds calls every world's advance, each on
+// its own thread, and returns when all have returned. Two instances of the test world meet
+// inside advance only if both are in it together (one after the other, the first waits
+// 10 s in vain and says met = false).
+TEST(PluginHost, WorldsAdvanceInParallel) {
+  TempDir dir;
+  dir.Copy(HRC_TP_WORLD, "world.so", 0755);
+  RecordingSink sink;
+  HostOptions o = Opts(dir);
+  o.plugin_config["w.one"] = {{"instance_of", "test.world"}};
+  o.plugin_config["w.two"] = {{"instance_of", "test.world"}};
+  o.routes = {{"w.state", "w.one"}, {"w.wait", "w.one"}};
+  auto host = PluginHost::Create(o, &sink);
+  ASSERT_TRUE(host.ok()) << host.status().ToString();
+  const std::vector<std::string> worlds{"w.one", "w.two"};
+  ASSERT_EQ((*host)->Worlds(), worlds);
+  ASSERT_TRUE((*host)->DeliverWorlds(worlds, {{"rendezvous", 2}, {"tick_at", 50}}).ok());
+  ASSERT_TRUE((*host)->AdvanceWorlds(worlds, 50).ok());
+  // Both proposed before AdvanceWorlds returned.
+  ASSERT_EQ(sink.proposals.size(), 2u);
+  for (const std::string& w : worlds) {
+    EXPECT_EQ(std::count_if(sink.proposals.begin(), sink.proposals.end(),
+                            [&](const auto& p) { return p.source == w; }),
+              1)
+        << w;
+  }
+  sink.now = 50;
+  ASSERT_TRUE((*host)->Dispatch(Req(40, "w.state")).ok());
+  auto s = sink.CompletionFor({40, 0});
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->source, "w.one");
+  EXPECT_EQ(s->result["met"], true);
+  EXPECT_EQ(s->result["threads"]["advance"], "w:w.one");
 }
 
 // ABI 1.1 keeps 1.0 binaries: a plugin whose structs have the frozen 1.0 sizes (48-byte

@@ -91,7 +91,7 @@ class FrameRef {
 };
 
 // Called once per frame published to an internal subscriber's camera, on the publishing
-// thread (today the core thread: worlds publish from advance), after the frame is numbered
+// thread (a world's own thread: worlds publish from advance), after the frame is numbered
 // and hashed, with no lock held. It must not block (hand the FrameRef to your own thread)
 // and must not call FrameService except through the FrameRef.
 using FrameCallback = std::function<void(FrameRef)>;

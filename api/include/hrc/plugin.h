@@ -23,6 +23,9 @@
  * Thread contracts, on every function pointer:
  *   [core-thread]  called only on the host's core thread, never concurrently with any
  *                  other [core-thread] call into the same instance.
+ *   [world-thread] a world's hooks: called only on that world's own host thread, one
+ *                  call at a time, while the core thread waits for it (a world's
+ *                  start_action and destroy run there too).
  *   [thread-safe]  the host may call it from any of its worker threads, concurrently
  *                  with itself and with every other [thread-safe] function of the
  *                  instance (but never concurrently with destroy).
@@ -206,24 +209,26 @@ typedef struct hrc_plugin hrc_plugin;
 /* World hooks: present (non-NULL hrc_plugin.world) iff kind is "hrc.world/1".
  * The world protocol (docs/architecture.md): virtual time advances only when the core is
  * quiescent; then the core asks every world for next_time, takes the minimum over
- * those and its own timers, and calls advance(t). All hooks are [core-thread]; a
+ * those and its own timers, and calls advance(t). All hooks are [world-thread]: each
+ * world has a thread of its own (so the worlds of a cell step in parallel, and a physics
+ * step never runs on the log's writer), and the core waits for each call to return; a
  * world may call propose/complete from inside them. */
 typedef struct hrc_world {
   size_t size;
 
-  /* [core-thread] A derived record the world subscribed to (action requests, verbal
+  /* [world-thread] A derived record the world subscribed to (action requests, verbal
    * messages), as a JSON object, `len` bytes; borrowed for the call only. */
   void (*deliver)(const hrc_plugin* self, const char* record_json, size_t len);
 
-  /* [core-thread] Set *t to the earliest virtual time at which the world has something
+  /* [world-thread] Set *t to the earliest virtual time at which the world has something
    * scheduled and return nonzero; return 0 if nothing is scheduled. */
   int (*next_time)(const hrc_plugin* self, hrc_vtime* t);
 
-  /* [core-thread] Virtual time is now `t`: propose/complete everything scheduled at
+  /* [world-thread] Virtual time is now `t`: propose/complete everything scheduled at
    * exactly `t` (before returning). Never called with t below an earlier advance. */
   void (*advance)(const hrc_plugin* self, hrc_vtime t);
 
-  /* [core-thread] After a restart, before any other hook: the last recorded virtual
+  /* [world-thread] After a restart, before any other hook: the last recorded virtual
    * time and this world's own recorded events (a JSON array, `len` bytes), so it can
    * rebuild its schedule. */
   void (*resume)(const hrc_plugin* self, hrc_vtime last_vtime, const char* events_json, size_t len);
@@ -249,7 +254,8 @@ struct hrc_plugin {
   void (*cancel)(const hrc_plugin* self, hrc_request_id id);
 
   /* [core-thread] Release the instance. No call into it is in progress or follows;
-   * the plugin's own threads must be joined before it returns. */
+   * the plugin's own threads must be joined before it returns. A world's destroy runs on
+   * its [world-thread]. */
   void (*destroy)(const hrc_plugin* self);
 
   /* Kind "hrc.world/1" only, else NULL. Owned by the plugin, valid until destroy. */
@@ -314,7 +320,7 @@ typedef struct hrc_plugin_clock {
  * Frame ids: ((camera index + 1) << 48) | camera_frame, where the camera index is the
  * order of add_camera calls in this run (0 for the first) and camera_frame counts that
  * camera's publishes from 1. With cameras added in create() and frames published from
- * [core-thread] hooks, ids are the same in every run of one seed. They are unique within
+ * [world-thread] hooks, ids are the same in every run of one seed. They are unique within
  * one run of hrcd; after a restart they start again (the hash names the pixels).
  *
  * Virtual time (lockstep, the default): every subscriber gets every frame, and the core

@@ -4,7 +4,6 @@
 
 #include <xxhash.h>
 
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 

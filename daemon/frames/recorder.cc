@@ -43,7 +43,8 @@ nlohmann::json RecorderStatus::ToJson() const {
                       {"max_bytes", max_bytes},
                       {"last_seq", last_seq},
                       {"last_frame_id", last_frame_id},
-                      {"last_camera", last_camera}};
+                      {"last_camera", last_camera},
+                      {"last_vtime", last_vtime}};
   if (stopped) {
     j["stop_reason"] = stop_reason;
     j["stop_message"] = stop_message;
@@ -85,6 +86,7 @@ Result<std::unique_ptr<FrameRecorder>> FrameRecorder::Open(const RecorderOptions
         r->st_.last_seq = rec.seq;
         r->st_.last_frame_id = v->meta.frame_id;
         r->st_.last_camera = v->meta.camera_id;
+        r->st_.last_vtime = v->meta.vtime;
       }
     } else if (*more && rec.type == kFramesStoppedRecordType) {
       nlohmann::json j = nlohmann::json::parse(rec.payload, nullptr, false);
@@ -96,6 +98,7 @@ Result<std::unique_ptr<FrameRecorder>> FrameRecorder::Open(const RecorderOptions
         r->st_.last_seq = j.value("last_seq", uint64_t{0});
         r->st_.last_frame_id = j.value("last_frame_id", uint64_t{0});
         r->st_.last_camera = j.value("last_camera", "");
+        r->st_.last_vtime = j.value("last_vtime", int64_t{0});
       }
     }
   }
@@ -141,11 +144,11 @@ StopNotice FrameRecorder::Stop(std::string reason, std::string message, const Fr
     n.last_seq = st_.last_seq;
     n.last_frame_id = st_.last_frame_id;
     n.last_camera = st_.last_camera;
+    n.last_vtime = st_.last_vtime;
   }
   n.reason = std::move(reason);
   n.message = std::move(message);
   n.max_bytes = options_.max_bytes;
-  n.last_vtime = 0;
   n.refused_frame_id = refused.frame_id;
   n.refused_camera = refused.camera_id;
   n.vtime = refused.vtime;
@@ -212,6 +215,7 @@ Result<RecordOutcome> FrameRecorder::Record(FrameMeta meta, const FramePixels& p
   st_.last_seq = *seq;
   st_.last_frame_id = meta.frame_id;
   st_.last_camera = meta.camera_id;
+  st_.last_vtime = meta.vtime;
   out.kind = RecordOutcome::kRecorded;
   out.seq = *seq;
   return out;

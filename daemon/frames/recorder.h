@@ -7,7 +7,7 @@
 // log, so `hrcctl log verify DATA_DIR/frames` checks them and a torn tail is cut at the next
 // open. Durability kNone: a frame is never the evidence of anything (the main log is), so the
 // recorder does not pay an fdatasync per frame; the store still syncs at every segment roll
-// (64 MiB, about 40 frames of 640x480 RGB-D) and at close, so a power failure loses at most
+// (64 MiB, about 43 frames of 640x480 RGB-D) and at close, so a power failure loses at most
 // the newest segment's frames.
 //
 // Size cap: `max_bytes` bounds the log bytes of this run's frame records (48 + align8(payload)
@@ -85,6 +85,7 @@ struct RecorderStatus {
   uint64_t max_bytes = 0;
   uint64_t last_seq = 0, last_frame_id = 0;
   std::string last_camera;
+  int64_t last_vtime = 0;
   nlohmann::json ToJson() const;
 };
 

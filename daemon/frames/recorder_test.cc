@@ -239,6 +239,7 @@ TEST(FrameRecorder, CapStopsRecordingOnceAndSaysWhere) {
   EXPECT_EQ(notice->bytes, 3 * RecordBytes(f1));
   EXPECT_EQ(notice->last_seq, 3u);
   EXPECT_EQ(notice->last_frame_id, (uint64_t{1} << 48) | 3);
+  EXPECT_EQ(notice->last_vtime, 3 * 33'333'333);
   EXPECT_EQ(notice->refused_frame_id, (uint64_t{1} << 48) | 4);
   EXPECT_NE(notice->message.find("record_frames.max_bytes " + std::to_string(o.max_bytes)),
             std::string::npos);

@@ -6,8 +6,9 @@ set(_core_libs hrc_api hrc_cell nlohmann_json::nlohmann_json yaml-cpp spdlog::sp
 set(_core_full FALSE)
 if(TARGET hrc_store AND TARGET hrc_model AND TARGET hrc_host AND TARGET hrc_rpc)
   set(_core_full TRUE)
-  list(APPEND _core_sources core.cc core_open.cc core_world.cc core_backend.cc replay.cc)
-  list(APPEND _core_libs hrc_store hrc_model hrc_host hrc_rpc)
+  list(APPEND _core_sources core.cc core_open.cc core_world.cc core_backend.cc replay.cc
+       rerun.cc core_frames.cc)
+  list(APPEND _core_libs hrc_store hrc_model hrc_host hrc_rpc hrc_frames)
 endif()
 
 add_library(hrc_core ${_core_sources})

@@ -77,6 +77,87 @@ Status CheckKeys(const std::string& file, const YAML::Node& map, const std::stri
   return Status::Ok();
 }
 
+// `record_frames:` of a cell (config.h, FrameRecordingConfig).
+Status ParseRecordFrames(const std::string& file, const YAML::Node& n, FrameRecordingConfig* out) {
+  const std::string hint =
+      " (e.g. record_frames: {cameras: [head], every: 1, max_bytes: 1 GiB}; or true / false)";
+  if (n.IsScalar()) {
+    auto on = GetBool(file, n, "record_frames");
+    if (!on.ok()) return InvalidArgument(on.status().message() + hint);
+    out->enabled = *on;
+    return Status::Ok();
+  }
+  if (!n.IsMap()) return InvalidArgument(Where(file, n, "record_frames") + ": expected a map" + hint);
+  HRC_RETURN_IF_ERROR(
+      CheckKeys(file, n, "record_frames.", {"enabled", "cameras", "every", "max_bytes"}));
+  out->enabled = true;
+  if (n["enabled"]) {
+    auto on = GetBool(file, n["enabled"], "record_frames.enabled");
+    if (!on.ok()) return on.status();
+    out->enabled = *on;
+  }
+  if (YAML::Node c = n["cameras"]) {
+    if (!c.IsSequence()) {
+      return InvalidArgument(Where(file, c, "record_frames.cameras") +
+                             ": expected a list of camera ids, e.g. [head] (leave it out to "
+                             "record every camera)");
+    }
+    for (size_t i = 0; i < c.size(); ++i) {
+      const std::string field = "record_frames.cameras[" + std::to_string(i) + "]";
+      const std::string id = c[i].IsScalar() ? c[i].as<std::string>() : "";
+      const bool valid = !id.empty() && id.size() <= 64 &&
+                         id.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTU"
+                                              "VWXYZ0123456789_.-") == std::string::npos;
+      if (!valid) {
+        return InvalidArgument(Where(file, c[i], field) +
+                               ": expected a camera id of 1..64 characters [A-Za-z0-9_.-]");
+      }
+      if (std::find(out->cameras.begin(), out->cameras.end(), id) != out->cameras.end()) {
+        return InvalidArgument(Where(file, c[i], field) + ": '" + id +
+                               "' is listed twice; list each camera once");
+      }
+      out->cameras.push_back(id);
+    }
+  }
+  if (YAML::Node e = n["every"]) {
+    auto v = GetUint(file, e, "record_frames.every");
+    if (!v.ok()) return v.status();
+    if (*v < 1 || *v > 1000000) {
+      return InvalidArgument(Where(file, e, "record_frames.every") +
+                             ": must be 1..1000000 (1 records every frame, 3 every third), "
+                             "got " +
+                             std::to_string(*v));
+    }
+    out->every = *v;
+  }
+  if (YAML::Node m = n["max_bytes"]) {
+    const std::string field = "record_frames.max_bytes";
+    const std::string s = m.IsScalar() ? m.as<std::string>() : "";
+    // An integer, optionally followed by B, KiB, MiB, GiB or TiB.
+    size_t digits = s.find_first_not_of("0123456789");
+    if (digits == std::string::npos) digits = s.size();
+    std::string unit = s.substr(digits);
+    unit.erase(0, std::min(unit.size(), unit.find_first_not_of(' ')));
+    static const std::map<std::string, int> kShift = {
+        {"", 0}, {"B", 0}, {"KiB", 10}, {"MiB", 20}, {"GiB", 30}, {"TiB", 40}};
+    auto shift = kShift.find(unit);
+    if (digits == 0 || digits > 15 || shift == kShift.end()) {
+      return InvalidArgument(Where(file, m, field) +
+                             ": expected a size in bytes, or with KiB, MiB, GiB or TiB "
+                             "(e.g. 2 GiB), got '" +
+                             s + "'");
+    }
+    const uint64_t count = std::stoull(s.substr(0, digits));
+    constexpr uint64_t kMin = uint64_t{1} << 20, kMax = uint64_t{1} << 50;
+    if (count > (kMax >> shift->second) || (count << shift->second) < kMin) {
+      return InvalidArgument(Where(file, m, field) + ": must be 1 MiB..1024 TiB, got '" + s +
+                             "'");
+    }
+    out->max_bytes = count << shift->second;
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 // YAML to JSON: quoted scalars stay strings; plain scalars become null, bool,
@@ -172,7 +253,8 @@ Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& f
   if (!root.IsMap()) return InvalidArgument(file + ":1: the cell file must be a YAML map");
   HRC_RETURN_IF_ERROR(CheckKeys(
       file, root, "",
-      {"name", "model", "actions", "plugins", "world", "worlds", "seeds", "description"}));
+      {"name", "model", "actions", "plugins", "world", "worlds", "seeds", "description",
+       "record_frames"}));
   CellConfig c;
   c.file = fs::absolute(file).lexically_normal();
   c.name = root["name"] ? root["name"].as<std::string>() : fs::path(file).stem().string();
@@ -257,6 +339,9 @@ Result<CellConfig> ParseCellConfig(const std::string& text, const std::string& f
       if (!v.ok()) return v.status();
       c.seeds[k] = *v;
     }
+  }
+  if (YAML::Node r = root["record_frames"]) {
+    HRC_RETURN_IF_ERROR(ParseRecordFrames(file, r, &c.record_frames));
   }
   // The cell description (docs/cell.md): read here, once; the run start records it.
   auto desc = hrc::cell::LoadFromCellFile(text, file, c.name);
@@ -599,6 +684,10 @@ nlohmann::json DaemonConfig::ToJson() const {
                {"plugins", cell.plugin_config},
                {"worlds", cell.world_plugins},
                {"seeds", cell.seeds},
+               {"record_frames", {{"enabled", cell.record_frames.enabled},
+                                  {"cameras", cell.record_frames.cameras},
+                                  {"every", cell.record_frames.every},
+                                  {"max_bytes", cell.record_frames.max_bytes}}},
                {"description", nlohmann::json::parse(cell.DescriptionJson())},
                {"description_sha256", hrc::cell::Sha256Hex(cell.DescriptionJson())}};
   return j;

@@ -37,6 +37,23 @@ struct Route {
   std::string plugin;  // plugin id (descriptor id), e.g. "sim.script"
 };
 
+// `record_frames:` in the cell: camera frames recorded into <data_dir>/frames, a store log
+// of its own (docs/log-format.md, "Frame segments"; daemon/frames/recorder.h). Default: off.
+//   record_frames: {cameras: [head], every: 2, max_bytes: 2 GiB}
+// (`record_frames: true` records every camera with the defaults; `false` or `enabled: false`
+// leaves it off.)
+struct FrameRecordingConfig {
+  bool enabled = false;
+  // `cameras`: the camera ids to record. Default: [] = every camera.
+  std::vector<std::string> cameras;
+  // `every`: record camera frames 1, 1+N, 1+2N, ... of each camera. Default: 1; 1..1000000.
+  uint64_t every = 1;
+  // `max_bytes`: the run's cap on recorded frame bytes (bytes, or "512 MiB", "2 GiB"); past
+  // it recording stops for the run, said once in the log and daemon.status. Default: 1 GiB
+  // (about 700 frames of 640x480 RGB-D); 1 MiB..1 PiB.
+  uint64_t max_bytes = uint64_t{1} << 30;
+};
+
 struct CellConfig {
   std::string file;        // absolute path of the cell file
   std::string name;        // Default: the file's stem
@@ -54,6 +71,8 @@ struct CellConfig {
   std::vector<std::string> world_plugins;
   // `seeds:` name -> seed, recorded in the run start. Default: {"world": 1}.
   std::map<std::string, uint64_t> seeds;
+  // `record_frames:` (above). Default: off.
+  FrameRecordingConfig record_frames;
   // `description:` the cell description (cell/cell.h, docs/cell.md: agents, objects, tasks,
   // robots, scene, cameras), loaded once with the cell file. Its canonical JSON is
   // recorded in the run start (config.cell.description, with description_sha256) and

@@ -276,5 +276,70 @@ TEST_F(ConfigTest, SocketFieldErrorsNameFileLineAndRange) {
   }
 }
 
+// Issue 10, item 2: `record_frames:` in the cell (docs/log-format.md, "Frame segments"). Off
+// by default; a map turns it on with defaults for what it leaves out; sizes take KiB..TiB;
+// every field's error names file:line and the field; ToJson records it in the run start.
+TEST_F(ConfigTest, RecordFramesSection) {
+  const std::string f = (dir_ / "cells/r.yaml").string();
+  auto c = ParseCellConfig("model: ../model.yaml\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_FALSE(c->record_frames.enabled);
+  c = ParseCellConfig(
+      "model: ../model.yaml\nrecord_frames:\n  cameras: [head, side]\n  every: 3\n"
+      "  max_bytes: 2 GiB\n",
+      f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_TRUE(c->record_frames.enabled);
+  EXPECT_EQ(c->record_frames.cameras, (std::vector<std::string>{"head", "side"}));
+  EXPECT_EQ(c->record_frames.every, 3u);
+  EXPECT_EQ(c->record_frames.max_bytes, uint64_t{2} << 30);
+  DaemonConfig d;
+  d.cell = *c;
+  EXPECT_EQ(d.ToJson()["cell"]["record_frames"],
+            (nlohmann::json{{"enabled", true},
+                            {"cameras", {"head", "side"}},
+                            {"every", 3},
+                            {"max_bytes", uint64_t{2} << 30}}));
+  c = ParseCellConfig("model: ../model.yaml\nrecord_frames: true\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_TRUE(c->record_frames.enabled);
+  EXPECT_TRUE(c->record_frames.cameras.empty());
+  EXPECT_EQ(c->record_frames.every, 1u);
+  EXPECT_EQ(c->record_frames.max_bytes, uint64_t{1} << 30);
+  c = ParseCellConfig("model: ../model.yaml\nrecord_frames: {max_bytes: 5000000}\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->record_frames.max_bytes, 5000000u);
+  c = ParseCellConfig("model: ../model.yaml\nrecord_frames: {enabled: false, every: 2}\n", f);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_FALSE(c->record_frames.enabled);
+
+  struct Case {
+    std::string yaml;
+    std::string says;
+  } cases[] = {
+      {"record_frames:\n  every: 0\n", ":3: record_frames.every: must be 1..1000000"},
+      {"record_frames:\n  every: often\n", ":3: record_frames.every: expected a non-negative"},
+      {"record_frames:\n  max_bytes: 2 GB\n",
+       ":3: record_frames.max_bytes: expected a size in bytes, or with KiB"},
+      {"record_frames:\n  max_bytes: 1000\n",
+       ":3: record_frames.max_bytes: must be 1 MiB..1024 TiB"},
+      {"record_frames:\n  max_bytes: 2048 TiB\n", ":3: record_frames.max_bytes: must be 1 MiB"},
+      {"record_frames:\n  cameras: head\n", ":3: record_frames.cameras: expected a list"},
+      {"record_frames:\n  cameras: [head, 'a b']\n",
+       ":3: record_frames.cameras[1]: expected a camera id"},
+      {"record_frames:\n  cameras: [head, head]\n",
+       ":3: record_frames.cameras[1]: 'head' is listed twice"},
+      {"record_frames:\n  camera: [head]\n", ":3: record_frames.camera: unknown field (known: "},
+      {"record_frames: sometimes\n", ":2: record_frames: expected true or false"},
+      {"record_frames: [head]\n", ":2: record_frames: expected a map"},
+  };
+  for (const Case& k : cases) {
+    auto r = ParseCellConfig("model: ../model.yaml\n" + k.yaml, f);
+    ASSERT_FALSE(r.ok()) << k.yaml;
+    EXPECT_NE(r.status().message().find(f + k.says), std::string::npos)
+        << r.status().message() << "\n  expected: " << k.says;
+  }
+}
+
 }  // namespace
 }  // namespace hrc::core

@@ -484,6 +484,7 @@ hrc::Status Core::Run() {
   // Graceful shutdown: stop accepting, drain, sync, snapshot, close.
   if (C.server) C.server->Stop();
   C.FlushFrameDrops(true);
+  (void)C.TakeFrameNotices(true);
   C.Drain();
   if (!C.ready.empty()) HRC_RETURN_IF_ERROR(C.FoldReady());
   json sd = {{"reason", "signal"},

@@ -80,6 +80,8 @@ Result<json> Core::Status() {
   j["plugins"] = plugins;
   // hrc.frames/1: cameras, rings, subscribers and drops (docs/protocol.md, daemon.status).
   j["frames"] = C.host ? C.host->frames().StatusJson() : json::object();
+  // record_frames: what is recorded, and whether and why it stopped (docs/log-format.md).
+  if (C.recorder) j["frames_recording"] = C.recorder->StatusJson();
   auto h = C.store->health();
   j["degraded"] = h.state == store::HealthState::kOk ? json(nullptr)
                   : h.state == store::HealthState::kReadOnly

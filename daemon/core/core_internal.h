@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "daemon/core/core.h"
+#include "daemon/frames/ring_recorder.h"
 
 namespace hrc::core {
 
@@ -79,6 +80,9 @@ class Core::Impl {
   model::State state;
   model::StepResult scratch;
   std::unique_ptr<host::PluginHost> host;
+  // The cell's `record_frames:` (daemon/frames/ring_recorder.h; core_frames.cc), or null.
+  // Subscribed to host->frames(): reset before the host.
+  std::unique_ptr<frames::RingRecorder> recorder;
   std::unique_ptr<rpc::Server> server;
   // The cell's world plugins in its listed order (`worlds:`), empty if none: every one gets
   // each step record and the idle notice and is advanced, in this order (docs/architecture.md,
@@ -167,6 +171,12 @@ class Core::Impl {
   // of the loop in virtual time (a deterministic point), at most once a second under
   // --realtime, and always when `force` (the graceful stop). Core thread.
   void FlushFrameDrops(bool force);
+  // core_frames.cc: starts the recorder when the cell records frames (after the plugins
+  // added their cameras); and queues each stop it reported as a `discard` record of kind
+  // frames_recording_stopped (`drain`: first wait for the frames handed to it). Returns
+  // whether it queued any.
+  hrc::Status StartFrameRecording();
+  bool TakeFrameNotices(bool drain);
   Clock::time_point last_frames_flush = Clock::now();
 
   Result<uint64_t> AppendDurable(const std::vector<std::pair<uint16_t, std::string>>& recs);

@@ -12,6 +12,7 @@
 
 #include "daemon/core/core.h"
 #include "daemon/core/core_internal.h"
+#include "daemon/core/rerun.h"
 
 namespace hrc::core {
 
@@ -94,11 +95,15 @@ RunStart Core::Impl::MakeRunStart() {
   rs.plugins = json::array();
   if (host) {
     for (const auto& p : host->List()) {
-      rs.plugins.push_back({{"id", p.id},
-                            {"version", p.version},
-                            {"kind", p.kind},
-                            {"file", p.file},
-                            {"sha256", p.sha256}});
+      json entry = {{"id", p.id},
+                    {"version", p.version},
+                    {"kind", p.kind},
+                    {"file", p.file},
+                    {"sha256", p.sha256}};
+      // hrc.replay/1: what replay re-runs through this file (docs/plugins.md).
+      const auto rerun = DeclaredRerunActions(*host, p);
+      if (!rerun.empty()) entry["rerun"] = rerun;
+      rs.plugins.push_back(std::move(entry));
     }
   }
   rs.seeds = cfg.cell.seeds;
@@ -114,6 +119,7 @@ hrc::Status Core::Impl::NewRunRecords(std::vector<std::pair<uint16_t, std::strin
     Cancel({p.id.seq, p.id.index}, host::Outcome::kFailure, "a new run began");
   RunStart rs = MakeRunStart();
   run = rs.run;
+  if (recorder) recorder->BeginRun(run);  // the frame recording cap counts per run
   run_start_seq = *next_seq;
   counters.clear();  // each run numbers its inputs from 0 (a restart resumes from the log)
   run_vtime = rs.vtime;
@@ -198,6 +204,7 @@ Core::Core(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) { impl_->self = 
 
 Core::~Core() {
   if (impl_->server) impl_->server->Stop();
+  impl_->recorder.reset();  // subscribed to the host's frame rings
   impl_->host.reset();
 }
 
@@ -508,6 +515,8 @@ Result<std::unique_ptr<Core>> Core::Open(const DaemonConfig& config, const CoreO
       }
     }
   }
+  // The cameras exist now (added in create()); no frame is published before Run.
+  HRC_RETURN_IF_ERROR(C.StartFrameRecording());
 
   {
     // No subscriber exists before the server starts (below): the first Publish need not

@@ -96,6 +96,9 @@ void Core::Impl::FlushFrameDrops(bool force) {
 // in the cell's order, propose what is due then (docs/architecture.md, "The world
 // protocol"). Returns false when there is nothing scheduled anywhere (idle).
 bool Core::Impl::Advance() {
+  // Settled: in lockstep every frame published so far is written or left out by the frame
+  // recorder, so a stop it reports is logged here, at the same place in every run.
+  if (TakeFrameNotices(false)) return true;
   std::optional<int64_t> t;
   for (const auto& w : worlds) {
     auto wt = host->NextTime(w);

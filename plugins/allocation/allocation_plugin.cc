@@ -82,6 +82,15 @@ class Allocation final : public hrc::sdk::Plugin {
   // (hrcd: "error [hrc.allocation.hfsm] plugin constructor failed: ...") and returns NULL.
   [[noreturn]] static void Refuse(const std::string& message) { throw std::runtime_error(message); }
 
+  // hrc.replay/1 (docs/plugins.md, "Re-runnable actions"): both actions are functions of
+  // the config section, the cell description and the request's args alone, so `hrcctl
+  // replay --verify` re-runs them through this .so and diffs the results.
+  const void* Extension(std::string_view id) override {
+    static constexpr const char* kRerun[] = {"allocation.allocate", "allocation.energy", nullptr};
+    static constexpr hrc_plugin_replay kReplay = {sizeof(hrc_plugin_replay), kRerun};
+    return id == HRC_EXT_REPLAY ? &kReplay : nullptr;
+  }
+
   // [thread-safe]: setup_ is immutable after construction.
   void StartAction(const hrc::sdk::Request& r) override {
     const std::string action(r.action);

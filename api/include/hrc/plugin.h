@@ -264,7 +264,7 @@ struct hrc_plugin {
   /* --- ABI 1.1 (present when size > 48) --- */
   /* [thread-safe] The plugin's extension `id` ("name/revision"), or NULL if it offers no
    * such extension. May be NULL itself (offers none). The pointer stays valid until
-   * destroy. Known: HRC_EXT_CLOCK, HRC_EXT_FRAMES_SINK. */
+   * destroy. Known: HRC_EXT_CLOCK, HRC_EXT_FRAMES_SINK, HRC_EXT_REPLAY. */
   const void* (*get_extension)(const hrc_plugin* self, const char* id);
 };
 
@@ -432,6 +432,27 @@ typedef struct hrc_plugin_frames_sink {
   size_t size;
   void (*frames_ready)(const hrc_plugin* self, const char* camera_id);
 } hrc_plugin_frames_sink;
+
+/* ---- Replay: hrc.replay/1 (docs/plugins.md, "Re-runnable actions") ---------------------
+ *
+ * Plugin side. The actions of this instance whose results `hrcctl replay --verify` may
+ * re-run: it loads the recorded library file (SHA-256 checked against the run start),
+ * creates the instance with the recorded config section, re-sends each recorded request of
+ * these actions with its recorded id, args and deadline, and diffs the outcome and result
+ * with the recorded action_result. In that replay mode there is no world and virtual time
+ * does not advance: now_vtime() is the virtual time of the step that issued the request.
+ * Declare an action only if its outcome and result are a function of the config section,
+ * the cell description, the request's args and deadline and that virtual time: no wall
+ * clock, no unseeded randomness, no thread-count-dependent reductions, no state carried
+ * from an earlier request that changes a result (a restart of hrcd loses such state and
+ * the log cannot say so). hrcd reads this once, after create, and records the list in
+ * the run start ("rerun" of each plugin entry); entries it does not offer are ignored.
+ * A world's declaration is ignored (a world's answers are scheduled in virtual time). */
+#define HRC_EXT_REPLAY "hrc.replay/1"
+typedef struct hrc_plugin_replay {
+  size_t size;
+  const char* const* actions; /* NULL-terminated action names; static or valid until destroy */
+} hrc_plugin_replay;
 
 /* ---- The cell description: hrc.cell/1 (docs/plugins.md, "The cell description") -------
  *

@@ -7,7 +7,7 @@ find_package(yaml-cpp REQUIRED)
 
 add_library(hrc_cell STATIC cell.cc cell_json.cc sha256.cc)
 hrc_defaults(hrc_cell)
-target_include_directories(hrc_cell PUBLIC ${PROJECT_SOURCE_DIR})
+hrc_export_folders(hrc_cell cell)
 target_link_libraries(hrc_cell PUBLIC hrc_api nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
 
 hrc_test(cell_test SOURCES cell_test.cc LIBS hrc_cell TIMEOUT 60)

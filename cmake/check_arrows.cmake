@@ -25,7 +25,12 @@ set(_rules
   "plugins/speech|hrc/,cell/,plugins/speech/"
   "plugins/allocation|hrc/,cell/,plugins/allocation/"
   "sim/script|hrc/,cell/,sim/script/"
-  "sim/crusher|hrc/,cell/,sim/crusher/"
+  "sim/crusher|hrc/,cell/,sim/crusher/,sim/draw/"
+  "sim/draw|sim/draw/"
+  "sim/render|sim/render/"
+  "sim/robot|sim/robot/"
+  "sim/physics|sim/physics/"
+  "sim/table|hrc/,cell/,sim/table/,sim/draw/,sim/render/,sim/robot/,sim/physics/"
   "examples|hrc/"
 )
 
@@ -70,6 +75,56 @@ foreach(rule IN LISTS _rules)
         string(JOIN ", " _allowed_text ${_allowed})
         list(APPEND _violations "${f}: #include \"${inc}\" — ${_dir}/ may include only ${_allowed_text}")
       endif()
+    endforeach()
+  endforeach()
+endforeach()
+
+# Every part under plugins/ and sim/ has a rule above: a new folder without one fails here
+# instead of going unchecked.
+foreach(_top plugins sim)
+  file(GLOB _subs RELATIVE "${ROOT}" "${ROOT}/${_top}/*")
+  foreach(_sub IN LISTS _subs)
+    if(IS_DIRECTORY "${ROOT}/${_sub}")
+      file(GLOB_RECURSE _src "${ROOT}/${_sub}/*.h" "${ROOT}/${_sub}/*.cc")
+      set(_has FALSE)
+      foreach(rule IN LISTS _rules)
+        if(rule MATCHES "^${_sub}\\|")
+          set(_has TRUE)
+        endif()
+      endforeach()
+      if(_src AND NOT _has)
+        list(APPEND _violations "${_sub}/: no rule in cmake/check_arrows.cmake (add the folder and the include prefixes it may use)")
+      endif()
+    endif()
+  endforeach()
+endforeach()
+
+# Heavy libraries stay behind the plugin and sim lines: no file of the core (api, store,
+# cell, daemon) includes an OpenCV, PCL, Bullet, FCL, libccd, OMPL or urdfdom header, and no
+# CMake file of the core looks those packages up, so the core builds without them.
+set(_heavy_headers "opencv2/" "opencv/" "pcl/" "btBulletDynamicsCommon.h" "btBulletCollisionCommon.h"
+    "BulletCollision/" "BulletDynamics/" "LinearMath/" "bullet/" "fcl/" "ccd/" "ompl/"
+    "urdf_parser/" "urdf_model/")
+foreach(_dir api store cell daemon)
+  file(GLOB_RECURSE _files RELATIVE "${ROOT}"
+       "${ROOT}/${_dir}/*.h" "${ROOT}/${_dir}/*.hpp" "${ROOT}/${_dir}/*.c" "${ROOT}/${_dir}/*.cc")
+  foreach(f IN LISTS _files)
+    file(STRINGS "${ROOT}/${f}" _lines REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"]")
+    foreach(line IN LISTS _lines)
+      string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*[<\"]([^>\"]+)[>\"].*" "\\1" inc "${line}")
+      foreach(h IN LISTS _heavy_headers)
+        string(FIND "${inc}" "${h}" _at)
+        if(_at EQUAL 0)
+          list(APPEND _violations "${f}: #include <${inc}> — a heavy library's header in the core (${_dir}/), which belongs in plugins/ or sim/")
+        endif()
+      endforeach()
+    endforeach()
+  endforeach()
+  file(GLOB_RECURSE _core_cmake RELATIVE "${ROOT}" "${ROOT}/${_dir}/*CMakeLists.txt" "${ROOT}/${_dir}/*.cmake")
+  foreach(f IN LISTS _core_cmake)
+    file(STRINGS "${ROOT}/${f}" _finds REGEX "find_package\\([ \t]*(OpenCV|PCL|Bullet|fcl|ccd|ompl|urdfdom)")
+    foreach(line IN LISTS _finds)
+      list(APPEND _violations "${f}: ${line} — the core does not look up heavy libraries (plugins/ and sim/ do)")
     endforeach()
   endforeach()
 endforeach()

@@ -20,6 +20,30 @@ function(hrc_defaults target)
     -Wall -Wextra -Wpedantic -Werror -ffp-contract=off)
 endfunction()
 
+# hrc_export_folders(target folder...): the target's own sources and its users include the
+# named folders by their paths from the repository root ("cell/cell.h",
+# "plugins/allocation/adapter.h") and nothing else of the repository: each folder is linked
+# into an include root of the target's own in the build tree, and the target exports that
+# root instead of the repository's. So a plugin or a world that links only these libraries
+# cannot include a daemon header at all (docs/architecture.md, "Parts and arrows"; the
+# `arrows` test checks every include besides).
+function(hrc_export_folders target)
+  set(root ${PROJECT_BINARY_DIR}/include-roots/${target})
+  foreach(f ${ARGN})
+    get_filename_component(parent ${root}/${f} DIRECTORY)
+    file(MAKE_DIRECTORY ${parent})
+    if(NOT EXISTS ${root}/${f})
+      file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${f} ${root}/${f} SYMBOLIC)
+    endif()
+  endforeach()
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    target_include_directories(${target} INTERFACE $<BUILD_INTERFACE:${root}>)
+  else()
+    target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${root}>)
+  endif()
+endfunction()
+
 function(hrc_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT HRC_BUILD_TESTS)

@@ -12,7 +12,7 @@ add_library(hrc_store STATIC
   store.cc
   writer.cc)
 hrc_defaults(hrc_store)
-target_include_directories(hrc_store PUBLIC ${PROJECT_SOURCE_DIR})
+hrc_export_folders(hrc_store store)
 target_link_libraries(hrc_store PUBLIC hrc_api Threads::Threads)
 
 # Tests (issue 2, tests 1-12; each test's number is in its name or comment).

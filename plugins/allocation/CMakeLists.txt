@@ -8,7 +8,7 @@ add_library(hrc_alloc STATIC
   adapter.cc capability.cc cell.cc charts.cc decide.cc duration.cc exact.cc greedy_rule.cc
   instance.cc instance_file.cc planner.cc sim.cc workload.cc)
 hrc_defaults(hrc_alloc)
-target_include_directories(hrc_alloc PUBLIC ${PROJECT_SOURCE_DIR})
+hrc_export_folders(hrc_alloc plugins/allocation)
 target_link_libraries(hrc_alloc PUBLIC hrc_api hrc_cell nlohmann_json::nlohmann_json yaml-cpp)
 
 # The plugin (ABI SDK: api/include/hrc/plugin.hpp), built like any out-of-tree plugin.

@@ -5,13 +5,12 @@ find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(hrc_crusher_sim STATIC crusher.cc)
 hrc_defaults(hrc_crusher_sim)
-target_include_directories(hrc_crusher_sim PUBLIC ${PROJECT_SOURCE_DIR})
+hrc_export_folders(hrc_crusher_sim sim/crusher)
 target_link_libraries(hrc_crusher_sim PUBLIC hrc_api hrc_cell nlohmann_json::nlohmann_json)
 
 if(COMMAND hrc_add_plugin)
   hrc_add_plugin(sim_crusher SOURCES crusher_world.cc LIBS hrc_crusher_sim)
   hrc_defaults(sim_crusher)
-  target_include_directories(sim_crusher PRIVATE ${PROJECT_SOURCE_DIR})
 endif()
 
 hrc_test(crusher_sim_test SOURCES crusher_test.cc LIBS hrc_crusher_sim TIMEOUT 60)

@@ -163,9 +163,11 @@ TEST_F(WorldsTest, TwoWorldsOneSeedGiveOneLog) {
 }
 
 TEST_F(WorldsTest, KillNineResumesBothWorlds) {
-  // Paced (100 virtual s per wall s: a tick every 25 ms of wall time), so that the kills
-  // below land while the ticker is ticking; the log does not depend on the pace.
-  extra_args_ = {"--realtime", "--time-scale", "100"};
+  // Paced (25 virtual s per wall s: a tick every 100 ms of wall time), so that the kills
+  // below land while the ticker is ticking even on a loaded machine (at 100x, 25 ms a
+  // tick, a loaded run once saw every kill land after the last tick); the log does not
+  // depend on the pace.
+  extra_args_ = {"--realtime", "--time-scale", "25"};
   Log reference = FullRun();
   ASSERT_TRUE(reference.finished);
   ASSERT_EQ(reference.ticks.size(), static_cast<size_t>(kTicks));

@@ -6,7 +6,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(hrc_crusher_sim STATIC crusher.cc)
 hrc_defaults(hrc_crusher_sim)
 hrc_export_folders(hrc_crusher_sim sim/crusher)
-target_link_libraries(hrc_crusher_sim PUBLIC hrc_api hrc_cell nlohmann_json::nlohmann_json)
+target_link_libraries(hrc_crusher_sim PUBLIC hrc_api hrc_cell nlohmann_json::nlohmann_json
+                      PRIVATE hrc_sim_draw)
 
 if(COMMAND hrc_add_plugin)
   hrc_add_plugin(sim_crusher SOURCES crusher_world.cc LIBS hrc_crusher_sim)

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "sim/draw/draw.h"
+
 namespace hrc::crusher {
 namespace {
 
@@ -19,22 +21,6 @@ constexpr int kRankStart = 0;
 constexpr int kRankRequest = 1;
 constexpr int kRankHuman = 2;
 constexpr int kRankPosture = 3;
-
-uint64_t Fnv1a(std::string_view s) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
-uint64_t SplitMix(uint64_t x) {
-  uint64_t z = x + 0x9E3779B97F4A7C15ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 // Seconds × factor as whole milliseconds, in ns; at least 1 ms.
 int64_t ScaledNs(double seconds, double factor) {
@@ -164,7 +150,7 @@ double Factor(uint64_t seed, std::string_view task, std::string_view step, doubl
   std::string k(task);
   k += '#';
   k += step;
-  const double u = static_cast<double>(SplitMix(seed ^ Fnv1a(k)) >> 11) * 0x1.0p-53;  // [0, 1)
+  const double u = hrc::sim::Uniform01(seed, k);  // [0, 1)
   return 1.0 + spread * (2.0 * u - 1.0);
 }
 
@@ -173,7 +159,7 @@ int PostureAngle(uint64_t seed, std::string_view task, int64_t sample, std::stri
   std::string k(task);
   k += "#posture#" + std::to_string(sample) + "#";
   k += joint;
-  const double u = static_cast<double>(SplitMix(seed ^ Fnv1a(k)) >> 11) * 0x1.0p-53;  // [0, 1)
+  const double u = hrc::sim::Uniform01(seed, k);  // [0, 1)
   const long long deg = std::llround(profile_deg + noise_deg * (2.0 * u - 1.0));
   const bool wrist = joint.substr(0, 6) == "wrist_";
   return static_cast<int>(std::clamp<long long>(deg, wrist ? 0 : -180, 180));

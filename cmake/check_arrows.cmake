@@ -26,17 +26,16 @@ set(_rules
   "plugins/allocation|hrc/,cell/,plugins/allocation/"
   "sim/script|hrc/,cell/,sim/script/"
   "sim/crusher|hrc/,cell/,sim/crusher/,sim/draw/"
-  "sim/draw|sim/draw/"
-  "sim/render|sim/render/"
-  "sim/robot|sim/robot/"
-  "sim/physics|sim/physics/"
+  "sim/draw|hrc/,sim/draw/"
+  "sim/render|hrc/,sim/render/"
+  "sim/robot|hrc/,sim/robot/"
+  "sim/physics|hrc/,sim/physics/"
   "sim/table|hrc/,cell/,sim/table/,sim/draw/,sim/render/,sim/robot/,sim/physics/"
   "examples|hrc/"
 )
 
 # file | include prefix | why it is still allowed
 set(_known
-  "plugins/allocation/alloc_replay_test.cc|daemon/core/|a cross-module replay test that belongs in tests/"
 )
 
 set(_violations "")
@@ -145,6 +144,14 @@ foreach(f IN LISTS _part_cmake)
   foreach(d IN LISTS _defs)
     string(REGEX REPLACE ".*\\([ \t\n]*" "" _lib "${d}")
     list(APPEND _part_libs "${_lib}")
+  endforeach()
+  # Nor link the daemon's libraries (a plugin, a world or their tests that needs the core
+  # is a cross-module scenario, in tests/).
+  string(REGEX MATCHALL "[ \t\n(]hrc_(core|host|rpc|model|frames|store)[ \t\n)]" _daemon_libs "${_text}")
+  foreach(u IN LISTS _daemon_libs)
+    string(STRIP "${u}" u)
+    string(REGEX REPLACE "[()]" "" u "${u}")
+    list(APPEND _violations "${f}: links ${u} — plugins/ and sim/ link no library of the daemon (a test that needs the core belongs in tests/)")
   endforeach()
   string(REGEX MATCHALL "target_(sources|link_libraries)\\([ \t\n]*[A-Za-z0-9_]+" _uses "${_text}")
   foreach(u IN LISTS _uses)

@@ -44,7 +44,3 @@ if(TARGET hrc_allocation)
       HRC_ALLOCATION_SO="$<TARGET_FILE:hrc_allocation>")
   endif()
 endif()
-# replay's pure re-run of allocation.allocate on a hand-built log fragment (needs the core).
-if(TARGET hrcd)
-  hrc_test(alloc_replay_test SOURCES alloc_replay_test.cc LIBS hrc_alloc hrc_core TIMEOUT 60)
-endif()

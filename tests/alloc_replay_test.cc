@@ -1,4 +1,4 @@
-// plugins/allocation/alloc_replay_test.cc — replay's pure re-run of allocation.allocate
+// tests/alloc_replay_test.cc — replay's pure re-run of allocation.allocate
 // (daemon/core/replay.h PureRerun, adapter.h RerunAllocate) on a log fragment built here
 // record by record: a run_start with a one-invoke model, its step (the allocate request),
 // the plugin's ok result and its step. The untouched log replays clean with one re-run;

@@ -1,0 +1,11 @@
+# sim/table/ — the physical table cell (issue 11): the person (person.h), and later the
+# hrc.world/1 plugin sim.table that puts the robot (sim/robot), the physics (sim/physics)
+# and the camera (sim/render) together. Design: sim/table/README.md.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_library(hrc_sim_table STATIC person.cc)
+hrc_defaults(hrc_sim_table)
+hrc_export_folders(hrc_sim_table sim/table)
+target_link_libraries(hrc_sim_table PUBLIC Eigen3::Eigen PRIVATE hrc_sim_draw)
+
+hrc_test(person_test SOURCES person_test.cc LIBS hrc_sim_table TIMEOUT 60)

@@ -34,6 +34,9 @@ plugin_dirs:                      # Default: [<install prefix>/lib/hrcd/plugins]
 watchdog:
   hang_ms: 5000                   # Default: 5000
   max_hangs: 3                    # Default: 3
+frames:                           # camera frames (hrc.frames/1, docs/plugins.md "Frames")
+  ring_slots: 4                   # frame slots per camera, 2..64. Default: 4
+  queue_depth: 2                  # --realtime: untaken frames per subscriber before the oldest drops. Default: 2
 log_level: info                   # Default: info
 realtime: false                   # Default: false (virtual time runs ahead)
 time_scale: 1                     # with realtime: virtual seconds per wall second. Default: 1

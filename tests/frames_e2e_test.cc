@@ -87,6 +87,8 @@ class FramesE2e : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(dir_);
   }
 
+  std::string extra_yaml_;  // more hrcd.yaml lines for the next RunOnce
+
   // One run of `model` (its text, with `hold_ms: 300` replaced by `hold`) on a fresh data
   // dir, to the world's 30th tick.
   RunResult RunOnce(int n, const char* model, bool realtime = false, int hang_ms = 5000,
@@ -111,6 +113,7 @@ class FramesE2e : public ::testing::Test {
                         << "durability: none\n"
                         << "log_level: warn\n"
                         << "watchdog: {hang_ms: " << hang_ms << "}\n"
+                        << extra_yaml_
                         << (realtime ? "realtime: true\ntime_scale: 5\n" : "")
                         << "cell: " << (dir_ / "cell.yaml").string() << "\n";
     core::Overrides o;
@@ -237,10 +240,13 @@ TEST_F(FramesE2e, AFrameKeptPastTheHangTimeoutIsTakenBack) {
 }
 
 TEST_F(FramesE2e, RealtimeSlowConsumerDropsAreCountedAndRecorded) {
+  extra_yaml_ = "frames: {ring_slots: 6, queue_depth: 3}\n";  // hrcd.yaml sizes the rings
   RunResult r = RunOnce(0, HRC_FRAMES_RT_MODEL, /*realtime=*/true);
   ASSERT_TRUE(r.finished);
   ASSERT_EQ(r.results.size(), 1u) << All(r);
   EXPECT_EQ(r.results[0]["outcome"], "ok");
+  EXPECT_EQ(r.status["frames"]["ring_slots"], 6) << r.status.dump();
+  EXPECT_EQ(r.status["frames"]["queue_depth"], 3) << r.status.dump();
   // daemon.status: drops per camera and subscriber.
   const json& cams = r.status["frames"]["cameras"];
   ASSERT_EQ(cams.size(), 1u) << r.status.dump();

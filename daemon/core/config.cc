@@ -376,8 +376,8 @@ Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::strin
   if (!root.IsMap()) return InvalidArgument(file + ":1: hrcd config must be a YAML map");
   HRC_RETURN_IF_ERROR(CheckKeys(file, root, "",
                                 {"data_dir", "socket", "control_uids", "durability", "snapshot",
-                                 "queue", "plugin_dirs", "watchdog", "log_level", "cell",
-                                 "realtime", "time_scale"}));
+                                 "queue", "plugin_dirs", "watchdog", "frames", "log_level",
+                                 "cell", "realtime", "time_scale"}));
   if (root["data_dir"]) {
     auto v = GetString(file, root, "data_dir", "data_dir");
     if (!v.ok()) return v.status();
@@ -555,6 +555,30 @@ Result<DaemonConfig> ParseDaemonConfig(const std::string& text, const std::strin
       d.watchdog_max_hangs = static_cast<uint32_t>(*v);
     }
   }
+  if (YAML::Node fr = root["frames"]) {
+    if (!fr.IsMap()) return InvalidArgument(Where(file, fr, "frames") +
+                                            ": expected {ring_slots, queue_depth}");
+    HRC_RETURN_IF_ERROR(CheckKeys(file, fr, "frames.", {"ring_slots", "queue_depth"}));
+    if (fr["ring_slots"]) {
+      auto v = GetUint(file, fr["ring_slots"], "frames.ring_slots");
+      if (!v.ok()) return v.status();
+      if (*v < 2 || *v > 64) {
+        return InvalidArgument(Where(file, fr["ring_slots"], "frames.ring_slots") +
+                               ": must be 2..64 (frame slots per camera)");
+      }
+      d.frames_ring_slots = static_cast<uint32_t>(*v);
+    }
+    if (fr["queue_depth"]) {
+      auto v = GetUint(file, fr["queue_depth"], "frames.queue_depth");
+      if (!v.ok()) return v.status();
+      if (*v < 1 || *v > d.frames_ring_slots) {
+        return InvalidArgument(Where(file, fr["queue_depth"], "frames.queue_depth") +
+                               ": must be 1..ring_slots (" + std::to_string(d.frames_ring_slots) +
+                               ")");
+      }
+      d.frames_queue_depth = static_cast<uint32_t>(*v);
+    }
+  }
   if (root["log_level"]) {
     std::string v = root["log_level"].as<std::string>();
     static const std::set<std::string> kLevels = {"trace", "debug", "info", "warn", "error"};
@@ -672,6 +696,7 @@ nlohmann::json DaemonConfig::ToJson() const {
   j["queue"] = {{"bound", queue_bound}, {"propose_deadline_ms", propose_deadline_ms}};
   j["plugin_dirs"] = plugin_dirs;
   j["watchdog"] = {{"hang_ms", watchdog_hang_ms}, {"max_hangs", watchdog_max_hangs}};
+  j["frames"] = {{"ring_slots", frames_ring_slots}, {"queue_depth", frames_queue_depth}};
   j["log_level"] = log_level;
   j["realtime"] = realtime;
   j["time_scale"] = time_scale;

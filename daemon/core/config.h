@@ -115,6 +115,11 @@ struct DaemonConfig {
   std::vector<std::string> plugin_dirs = {DefaultPluginDir()};
   uint64_t watchdog_hang_ms = 5000;  // `watchdog.hang_ms`. Default: 5000
   uint32_t watchdog_max_hangs = 3;   // `watchdog.max_hangs`: then stop dispatching. Default: 3
+  // `frames.ring_slots`: frame slots per camera ring, 2..64. Default: 4
+  uint32_t frames_ring_slots = 4;
+  // `frames.queue_depth`: under realtime, untaken frames kept per subscriber before the
+  // oldest is dropped, 1..ring_slots. Default: 2
+  uint32_t frames_queue_depth = 2;
   std::string log_level = "info";    // `log_level`: trace|debug|info|warn|error. Default: info
   std::string cell_file;             // `cell`: the cell file, relative to this file. Required
   // `realtime`: virtual time follows the wall clock (demonstrations). Default: false

@@ -152,6 +152,31 @@ TEST_F(ConfigTest, TimeScale) {
   EXPECT_NE(r.status().message().find("time_scale"), std::string::npos);
 }
 
+TEST_F(ConfigTest, FramesSection) {
+  std::string f = Write("fr.yaml", "");
+  auto r = ParseDaemonConfig("frames:\n  ring_slots: 8\n  queue_depth: 3\n", f);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->frames_ring_slots, 8u);
+  EXPECT_EQ(r->frames_queue_depth, 3u);
+  EXPECT_EQ(r->ToJson()["frames"], (nlohmann::json{{"ring_slots", 8}, {"queue_depth", 3}}));
+  auto d = ParseDaemonConfig("log_level: info\n", f);  // the defaults
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d->frames_ring_slots, 4u);
+  EXPECT_EQ(d->frames_queue_depth, 2u);
+  r = ParseDaemonConfig("frames:\n  ring_slots: 1\n", f);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find(":2: frames.ring_slots: must be 2..64"), std::string::npos)
+      << r.status().message();
+  r = ParseDaemonConfig("frames:\n  ring_slots: 4\n  queue_depth: 5\n", f);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find(":3: frames.queue_depth: must be 1..ring_slots (4)"),
+            std::string::npos)
+      << r.status().message();
+  r = ParseDaemonConfig("frames:\n  slots: 4\n", f);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("frames.slots"), std::string::npos) << r.status().message();
+}
+
 TEST_F(ConfigTest, LocateOrder) {
   Overrides o;
   o.config_file = "/nonexistent/x.yaml";

@@ -35,6 +35,8 @@ host::HostOptions HostOptionsOf(const DaemonConfig& config) {
   ho.max_hangs = static_cast<int>(config.watchdog_max_hangs);
   // hrc.frames/1: lockstep in virtual time, drop-oldest under --realtime (docs/plugins.md).
   ho.frames.realtime = config.realtime;
+  ho.frames.ring_slots = config.frames_ring_slots;
+  ho.frames.queue_depth = config.frames_queue_depth;
   // hrc.cell/1: the description loaded once with the cell file, as the run start records it.
   ho.cell_json = config.cell.DescriptionJson();
   return ho;

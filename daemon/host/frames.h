@@ -44,10 +44,10 @@
 namespace hrc::host {
 
 struct FrameOptions {
-  // Slots per camera ring (hrcd.yaml / cell `frames.ring_slots`). Default 4; 2..64.
+  // Slots per camera ring (hrcd.yaml `frames.ring_slots`). Default 4; 2..64.
   uint32_t ring_slots = 4;
-  // Under --realtime: untaken frames kept per subscriber before the oldest is dropped.
-  // Default 2; 1..ring_slots.
+  // Under --realtime: untaken frames kept per subscriber before the oldest is dropped
+  // (hrcd.yaml `frames.queue_depth`). Default 2; 1..ring_slots.
   uint32_t queue_depth = 2;
   // --realtime: drop-oldest for slow consumers. Default false: lockstep (virtual time).
   bool realtime = false;

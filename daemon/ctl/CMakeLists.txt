@@ -26,3 +26,9 @@ if(TARGET ctl_model_test)
   target_include_directories(ctl_model_test PRIVATE ${PROJECT_SOURCE_DIR})
   add_dependencies(ctl_model_test hrcctl)
 endif()
+# The text forms of replies (state, plugins, status), without a daemon.
+hrc_test(state_text_test SOURCES state_text_test.cc state_text.cc
+         LIBS nlohmann_json::nlohmann_json TIMEOUT 30)
+if(TARGET state_text_test)
+  target_include_directories(state_text_test PRIVATE ${PROJECT_SOURCE_DIR})
+endif()

@@ -148,58 +148,6 @@ std::string Str(const json& j, const char* key, const char* fallback = "-") {
   return j[key].is_string() ? j[key].get<std::string>() : rpc::DumpJson(j[key]);
 }
 
-void PrintStatus(const json& s) {
-  std::cout << "protocol      " << Str(s, "protocol_version") << "\n";
-  if (s.contains("run") && s["run"].is_object()) {
-    std::cout << "run           " << Str(s["run"], "id") << " (since seq "
-              << Str(s["run"], "started_seq") << ")\n";
-  }
-  std::cout << "durable seq   " << Str(s, "durable_seq") << "\n";
-  std::cout << "queue depth   " << Str(s, "queue_depth") << "\n";
-  if (s.contains("fsync_latency_us")) {
-    const json& f = s["fsync_latency_us"];
-    std::cout << "fsync µs      p50 " << Str(f, "p50") << "  p99 " << Str(f, "p99") << "  max "
-              << Str(f, "max") << "\n";
-  }
-  std::cout << "degraded      "
-            << (s.value("degraded", json()).is_null() ? "no" : Str(s, "degraded")) << "\n";
-  if (s.contains("plugins") && s["plugins"].is_array()) {
-    for (const json& p : s["plugins"]) {
-      std::cout << "plugin        " << Str(p, "id") << ": " << Str(p, "health");
-      for (const char* k : {"hangs", "failures", "errors"}) {
-        if (p.value(k, 0) != 0) std::cout << ", " << p.value(k, 0) << " " << k;
-      }
-      const json in = p.value("in_flight", json::object());
-      if (in.value("count", 0) != 0) {
-        std::cout << ", " << in.value("count", 0) << " in flight (oldest " << Str(in, "oldest")
-                  << ", " << Str(in, "oldest_age_ms") << " ms)";
-      }
-      std::cout << "\n";
-    }
-  }
-  if (s.contains("frames") && s["frames"].contains("cameras")) {
-    for (const json& c : s["frames"]["cameras"]) {
-      std::cout << "camera        " << Str(c, "id") << " (" << Str(c, "producer") << "): "
-                << Str(c, "width") << "x" << Str(c, "height") << " " << Str(c, "streams") << ", "
-                << Str(c, "published") << " published, " << Str(c, "slots_in_use") << " of "
-                << Str(s["frames"], "ring_slots") << " slots in use, " << Str(c, "dropped")
-                << " dropped";
-      // Plain iterators: GCC 12 warns maybe-uninitialized on items() with bindings here.
-      const json drops = c.value("drops", json::object());
-      for (auto who = drops.begin(); who != drops.end(); ++who) {
-        for (auto n = who->begin(); who->is_object() && n != who->end(); ++n) {
-          std::cout << " (" << who.key() << ": " << rpc::DumpJson(*n) << " " << n.key() << ")";
-        }
-      }
-      std::cout << "\n";
-    }
-  }
-  if (s.contains("server")) {
-    std::cout << "clients       " << Str(s["server"], "clients") << ", subscribers "
-              << Str(s["server"], "subscribers") << "\n";
-  }
-}
-
 void PrintEvent(const json& e, bool as_json) {
   if (as_json) return PrintJson(e);
   json rest = e;
@@ -284,7 +232,7 @@ void AddSocketCommands(CLI::App& app, int* exit_code) {
     auto client = ConnectOrSay(o->common, exit_code);
     if (!client) return;
     if (auto r = CallOrSay(*client, "daemon.status", json::object(), exit_code)) {
-      o->common.json ? PrintJson(*r) : PrintStatus(*r);
+      o->common.json ? PrintJson(*r) : PrintStatusText(*r, std::cout);
     }
   });
 

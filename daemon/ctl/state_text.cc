@@ -135,4 +135,68 @@ void PrintInFlightText(const json& plugins, std::ostream& out) {
   }
 }
 
+namespace {
+
+std::string Dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+// A field as text: a string as it is, anything else as JSON; `fallback` when missing.
+std::string StatusStr(const json& j, const char* key, const char* fallback = "-") {
+  if (!j.is_object() || !j.contains(key) || j[key].is_null()) return fallback;
+  return j[key].is_string() ? j[key].get<std::string>() : Dump(j[key]);
+}
+
+}  // namespace
+
+void PrintStatusText(const json& s, std::ostream& out) {
+  out << "protocol      " << StatusStr(s, "protocol_version") << "\n";
+  if (s.contains("run") && s["run"].is_object()) {
+    out << "run           " << StatusStr(s["run"], "id") << " (since seq "
+        << StatusStr(s["run"], "started_seq") << ")\n";
+  }
+  out << "durable seq   " << StatusStr(s, "durable_seq") << "\n";
+  out << "queue depth   " << StatusStr(s, "queue_depth") << "\n";
+  if (s.contains("fsync_latency_us")) {
+    const json& f = s["fsync_latency_us"];
+    out << "fsync µs      p50 " << StatusStr(f, "p50") << "  p99 " << StatusStr(f, "p99")
+        << "  max " << StatusStr(f, "max") << "\n";
+  }
+  out << "degraded      "
+      << (s.value("degraded", json()).is_null() ? "no" : StatusStr(s, "degraded")) << "\n";
+  if (s.contains("plugins") && s["plugins"].is_array()) {
+    for (const json& p : s["plugins"]) {
+      out << "plugin        " << StatusStr(p, "id") << ": " << StatusStr(p, "health");
+      for (const char* k : {"hangs", "failures", "errors"}) {
+        if (p.value(k, 0) != 0) out << ", " << p.value(k, 0) << " " << k;
+      }
+      const json in = p.value("in_flight", json::object());
+      if (in.value("count", 0) != 0) {
+        out << ", " << in.value("count", 0) << " in flight (oldest " << StatusStr(in, "oldest")
+            << ", " << StatusStr(in, "oldest_age_ms") << " ms)";
+      }
+      out << "\n";
+    }
+  }
+  if (s.contains("frames") && s["frames"].contains("cameras")) {
+    for (const json& c : s["frames"]["cameras"]) {
+      out << "camera        " << StatusStr(c, "id") << " (" << StatusStr(c, "producer")
+          << "): " << StatusStr(c, "width") << "x" << StatusStr(c, "height") << " "
+          << StatusStr(c, "streams") << ", " << StatusStr(c, "published") << " published, "
+          << StatusStr(c, "slots_in_use") << " of " << StatusStr(s["frames"], "ring_slots")
+          << " slots in use, " << StatusStr(c, "dropped") << " dropped";
+      // Plain iterators: GCC 12 warns maybe-uninitialized on items() with bindings here.
+      const json drops = c.value("drops", json::object());
+      for (auto who = drops.begin(); who != drops.end(); ++who) {
+        for (auto n = who->begin(); who->is_object() && n != who->end(); ++n) {
+          out << " (" << who.key() << ": " << Dump(*n) << " " << n.key() << ")";
+        }
+      }
+      out << "\n";
+    }
+  }
+  if (s.contains("server")) {
+    out << "clients       " << StatusStr(s["server"], "clients") << ", subscribers "
+        << StatusStr(s["server"], "subscribers") << "\n";
+  }
+}
+
 }  // namespace hrc::ctl

@@ -23,4 +23,10 @@ void PrintPluginText(const nlohmann::json& plugin, std::ostream& out);
 // whose model state lists only the model's pending requests, not verbal messages.
 void PrintInFlightText(const nlohmann::json& plugins, std::ostream& out);
 
+// daemon.status as `hrcctl status` prints it without --json: protocol, run, durable seq,
+// queue depth, fsync latency, degraded, a line per plugin (health, hangs, in flight), a
+// line per camera (size, streams, published, slots in use of the ring, drops by
+// subscriber and reason), clients and subscribers. Missing fields print as "-".
+void PrintStatusText(const nlohmann::json& status, std::ostream& out);
+
 }  // namespace hrc::ctl

@@ -24,6 +24,7 @@
 #include "daemon/core/config.h"
 #include "daemon/core/core.h"
 #include "daemon/core/events.h"
+#include "daemon/core/replay.h"
 #include "tests/e2e_log.h"
 #include "tests/e2e_util.h"
 
@@ -57,9 +58,11 @@ class StreamingE2e : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(dir_);
   }
 
-  // One run of the cell on a fresh data dir, to the end of the world's 30 ticks; returns
-  // the canonical transcript of its log (tests/e2e_log.h).
-  std::vector<std::string> RunOnce(int n) {
+  // One run of the cell on data dir n, to the end of the world's 30 ticks (or, with
+  // stop_at_ns >= 0, stopped once virtual time reaches it; a later call on the same n
+  // restarts the daemon on that log); returns the canonical transcript of its log
+  // (tests/e2e_log.h).
+  std::vector<std::string> RunOnce(int n, int64_t stop_at_ns = -1) {
     const fs::path data = dir_ / ("data" + std::to_string(n));
     const fs::path yaml = dir_ / ("hrcd" + std::to_string(n) + ".yaml");
     std::ofstream(yaml) << "data_dir: " << data.string() << "\n"
@@ -87,6 +90,11 @@ class StreamingE2e : public ::testing::Test {
     bool ended = false;
     for (int i = 0; i < 3000 && !ended; ++i) {
       auto st = cr->Status();
+      if (stop_at_ns >= 0) {
+        ended = st.ok() && (*st)["vtime_ns"].get<int64_t>() >= stop_at_ns;
+        if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        continue;
+      }
       if (st.ok() && (*st)["finished"].get<bool>() &&
           (*st)["vtime_ns"].get<int64_t>() == 30 * kTick) {
         bool last_tick = false;
@@ -138,6 +146,33 @@ TEST_F(StreamingE2e, StreamingRequestCompletesAndShortDeadlineFiresInVirtualTime
   // Two timers only: none for the short request's answer (the host ended it at its
   // deadline, the plugin was cancelled), and nothing after the run finished but the ticks.
   EXPECT_EQ(all.find("\"request\":\"1.1\""), std::string::npos) << all;
+}
+
+TEST_F(StreamingE2e, ARestartWhileRequestsWaitReissuesThemAndTheRunEnds) {
+  // Stopped at the 3rd tick (100 ms), both requests waiting on the world; restarted on
+  // the same log: the core re-issues both, the plugin waits again, the long one is answered
+  // ok (10 ticks after its re-issue, inside its 1 s) and the short one's 200 ms deadline
+  // fires from the restored timer.
+  std::vector<std::string> first = RunOnce(0, 3 * kTick);
+  ASSERT_FALSE(first.empty());
+  for (const auto& l : first) {
+    ASSERT_EQ(l.find(" action_result "), std::string::npos)
+        << "the first run went past its stop before it was stopped: " << l;
+  }
+  std::vector<std::string> log = RunOnce(0);
+  ASSERT_GT(log.size(), first.size());
+  std::string all;
+  for (const auto& l : log) all += l + "\n";
+  EXPECT_NE(all.find("watch_done"), std::string::npos) << all;
+  EXPECT_NE(all.find("short_timed_out"), std::string::npos) << all;
+  size_t ok = 0;
+  for (const auto& l : log) {
+    ok += l.find(" action_result ") != std::string::npos && l.find("\"ok\"") != std::string::npos;
+  }
+  EXPECT_EQ(ok, 1u) << all;
+  auto rep = core::ReplayDir((dir_ / "data0").string(), {});
+  ASSERT_TRUE(rep.ok()) << rep.status().ToString();
+  EXPECT_FALSE(rep->divergence.has_value()) << rep->divergence->message;
 }
 
 TEST_F(StreamingE2e, SameSeedSameLogTwentyTimes) {

@@ -27,7 +27,7 @@ set(_rules
   "sim/script|hrc/,cell/,sim/script/"
   "sim/crusher|hrc/,cell/,sim/crusher/,sim/draw/"
   "sim/draw|hrc/,sim/draw/"
-  "sim/render|hrc/,sim/render/"
+  "sim/render|hrc/,sim/draw/,sim/render/"
   "sim/robot|hrc/,sim/robot/"
   "sim/physics|hrc/,sim/physics/"
   "sim/table|hrc/,cell/,sim/table/,sim/draw/,sim/render/,sim/robot/,sim/physics/"

@@ -28,6 +28,14 @@ constexpr uint64_t SplitMix(uint64_t x) {
   return z ^ (z >> 31);
 }
 
+// The SplitMix64 stream generator: returns the next output and advances `state`. The
+// stream seeded with s gives SplitMix(s), SplitMix(s + golden), ... (seeding xoshiro).
+constexpr uint64_t SplitMixNext(uint64_t& state) {
+  const uint64_t out = SplitMix(state);
+  state += 0x9E3779B97F4A7C15ull;
+  return out;
+}
+
 // Uniform in [0, 1), 53 bits, from (seed, key).
 constexpr double Uniform01(uint64_t seed, std::string_view key) {
   return static_cast<double>(SplitMix(seed ^ Fnv1a(key)) >> 11) * 0x1.0p-53;

@@ -21,6 +21,13 @@ TEST(Draw, SplitMixMatchesTheReferenceSequence) {
   EXPECT_EQ(SplitMix(0x9E3779B97F4A7C15ull), 0x6e789e6aa1b965f4ull);
 }
 
+TEST(Draw, TheStreamIsTheFinaliserOfSuccessiveGoldenSteps) {
+  uint64_t state = 0;
+  EXPECT_EQ(SplitMixNext(state), 0xe220a8397b1dcdafull);  // splitmix64 seeded 0: 1st output
+  EXPECT_EQ(SplitMixNext(state), 0x6e789e6aa1b965f4ull);  // 2nd
+  EXPECT_EQ(state, 2 * 0x9E3779B97F4A7C15ull);
+}
+
 TEST(Draw, SameKeySameDrawOtherKeyOtherDraw) {
   EXPECT_EQ(Uniform01(7, "leg#1"), Uniform01(7, "leg#1"));
   EXPECT_NE(Uniform01(7, "leg#1"), Uniform01(7, "leg#2"));

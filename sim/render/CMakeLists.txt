@@ -6,7 +6,7 @@ find_package(Eigen3 REQUIRED)
 add_library(hrc_sim_render STATIC render.cc kinect_noise.cc)
 hrc_defaults(hrc_sim_render)
 hrc_export_folders(hrc_sim_render sim/render)
-target_link_libraries(hrc_sim_render PUBLIC Eigen3::Eigen)
+target_link_libraries(hrc_sim_render PUBLIC Eigen3::Eigen PRIVATE hrc_sim_draw)
 # The row loops are written branch-free for the vectoriser, which -O2 (RelWithDebInfo) runs
 # only with its cheapest cost model; sqrt needs no errno branch and a float-to-int
 # conversion may be speculated (no trapping FP exceptions). None of these changes a result

@@ -9,20 +9,15 @@
 #include <cmath>
 #include <limits>
 
+#include "sim/draw/draw.h"
+
 namespace hrc::sim {
 namespace {
-
-uint64_t SplitMix64(uint64_t& x) {
-  uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 class Xoshiro256ss {
  public:
   explicit Xoshiro256ss(uint64_t seed) {
-    for (auto& w : s_) w = SplitMix64(seed);
+    for (auto& w : s_) w = SplitMixNext(seed);
   }
   uint64_t Next() {
     const uint64_t result = Rotl(s_[1] * 5, 7) * 9;
@@ -108,9 +103,9 @@ inline int RoundPositive(float x) { return static_cast<int>(x + 0.5f); }
 
 uint64_t FrameSeed(uint64_t run_seed, uint64_t frame) {
   uint64_t x = run_seed;
-  const uint64_t a = SplitMix64(x);
+  const uint64_t a = SplitMixNext(x);
   x = a ^ frame;
-  return SplitMix64(x);
+  return SplitMixNext(x);
 }
 
 float StandardNormalQuantile(uint32_t bits) { return NormalTable()[bits & (kTable - 1)]; }

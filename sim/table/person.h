@@ -64,12 +64,15 @@ enum class Side { kLeft = 0, kRight = 1 };
 // The body's dimensions, in metres, and the glove colour (config: person: in the cell).
 struct PersonBody {
   // Where the person stands: the point on the floor between the feet; the person faces
-  // `facing` (a horizontal unit vector; default: towards -x, the robot).
-  Eigen::Vector3d stand{1.25, 0.0, 0.0};
+  // `facing` (a horizontal unit vector; default: towards -x, the robot, across the work
+  // table whose near edge is at x = 1.15).
+  Eigen::Vector3d stand{1.30, 0.0, 0.0};
   Eigen::Vector3d facing{-1.0, 0.0, 0.0};
-  double shoulder_height = 1.40;
+  // Shoulders a little lower than a standing adult's: the person leans over the table,
+  // which the upright torso capsule does not show. Default: 1.30 m
+  double shoulder_height = 1.30;
   double shoulder_half_width = 0.18;
-  double hip_height = 0.95;
+  double hip_height = 0.90;
   double torso_radius = 0.15;
   double upper_arm = 0.30;   // shoulder to elbow
   double forearm = 0.27;     // elbow to wrist

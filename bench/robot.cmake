@@ -5,7 +5,7 @@
 if(TARGET hrc_sim_robot)
   add_executable(robot_bench ${CMAKE_CURRENT_LIST_DIR}/robot_bench.cc)
   hrc_defaults(robot_bench)
-  target_link_libraries(robot_bench PRIVATE hrc_sim_robot benchmark::benchmark)
+  target_link_libraries(robot_bench PRIVATE hrc_sim_robot hrc_sim_draw benchmark::benchmark)
   target_compile_definitions(robot_bench PRIVATE
     HRC_ROBOT_URDF="${PROJECT_SOURCE_DIR}/config/robots/hiro.urdf")
 endif()

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "sim/draw/draw.h"
 #include "sim/robot/ik.h"
 #include "sim/robot/robot_model.h"
 
@@ -24,12 +25,7 @@ using namespace hrc::sim;
 
 struct Rng {
   uint64_t s;
-  uint64_t Next() {
-    uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
+  uint64_t Next() { return SplitMixNext(s); }
   double Uniform(double lo, double hi) {
     return lo + (hi - lo) * static_cast<double>(Next() >> 11) * 0x1.0p-53;
   }

@@ -28,7 +28,7 @@ set(_rules
   "sim/crusher|hrc/,cell/,sim/crusher/,sim/draw/"
   "sim/draw|hrc/,sim/draw/"
   "sim/render|hrc/,sim/draw/,sim/render/"
-  "sim/robot|hrc/,sim/robot/"
+  "sim/robot|hrc/,sim/draw/,sim/robot/"
   "sim/physics|hrc/,sim/physics/"
   "sim/table|hrc/,cell/,sim/table/,sim/draw/,sim/render/,sim/robot/,sim/physics/"
   "examples|hrc/"

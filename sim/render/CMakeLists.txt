@@ -3,7 +3,7 @@
 # and the Kinect v1 noise model. Pure: links only Eigen. See README.md.
 find_package(Eigen3 REQUIRED)
 
-add_library(hrc_sim_render STATIC render.cc kinect_noise.cc)
+add_library(hrc_sim_render STATIC render.cc kinect_noise.cc example_scene.cc)
 hrc_defaults(hrc_sim_render)
 hrc_export_folders(hrc_sim_render sim/render)
 target_link_libraries(hrc_sim_render PUBLIC Eigen3::Eigen PRIVATE hrc_sim_draw)

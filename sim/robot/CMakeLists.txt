@@ -9,4 +9,4 @@ hrc_defaults(hrc_sim_robot)
 hrc_export_folders(hrc_sim_robot sim/robot)
 target_link_libraries(hrc_sim_robot PUBLIC hrc_api Eigen3::Eigen PRIVATE urdfdom::urdfdom_model)
 
-hrc_test(robot_test SOURCES robot_test.cc LIBS hrc_sim_robot TIMEOUT 120)
+hrc_test(robot_test SOURCES robot_test.cc LIBS hrc_sim_robot hrc_sim_draw TIMEOUT 120)

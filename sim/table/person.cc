@@ -128,7 +128,8 @@ std::vector<BodyCapsule> BodyCapsules(const PersonBody& body, const ArmPose& lef
   for (const auto* arm : {&left, &right}) {
     const std::string side = arm == &left ? "left_" : "right_";
     out.push_back({side + "upper_arm", arm->shoulder, arm->elbow, body.arm_radius, body.shirt_rgb});
-    out.push_back({side + "forearm", arm->elbow, arm->wrist, body.arm_radius * 0.85, body.skin_rgb});
+    out.push_back(
+        {side + "forearm", arm->elbow, arm->wrist, body.arm_radius * 0.85, body.skin_rgb});
     out.push_back({side + "hand", arm->wrist, arm->tip, body.hand_radius, body.glove_rgb});
   }
   return out;

@@ -8,13 +8,12 @@
 // owns a Person calls it from its own thread only.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace hrc::sim {
 
@@ -74,8 +73,8 @@ struct PersonBody {
   double shoulder_half_width = 0.18;
   double hip_height = 0.90;
   double torso_radius = 0.15;
-  double upper_arm = 0.30;   // shoulder to elbow
-  double forearm = 0.27;     // elbow to wrist
+  double upper_arm = 0.30;  // shoulder to elbow
+  double forearm = 0.27;    // elbow to wrist
   double arm_radius = 0.045;
   double hand_length = 0.10;  // wrist to finger tips, along the forearm
   double hand_radius = 0.045;
@@ -114,8 +113,8 @@ std::vector<BodyCapsule> BodyCapsules(const PersonBody& body, const ArmPose& lef
 // The person's free choices, each a keyed draw of the seed (keys in sim/table/README.md):
 // what a real user decides that the robot must cope with.
 struct BehaviourConfig {
-  double p_bad_putdown = 0.3;  // the first put-down of the tabletop leaves no feasible grasp
-  double p_far_leg = 0.4;      // one leg starts out of the person's reach (the robot passes it)
+  double p_bad_putdown = 0.3;   // the first put-down of the tabletop leaves no feasible grasp
+  double p_far_leg = 0.4;       // one leg starts out of the person's reach (the robot passes it)
   double p_fail_attach = 0.15;  // a leg's first attachment fails
   double attach_min_s = 6.0, attach_max_s = 12.0;  // time to screw a leg in
   double react_min_s = 0.5, react_max_s = 1.5;     // from hearing a request to moving

@@ -150,7 +150,8 @@ TEST(Behaviour, TheSameSeedDecidesTheSame) {
   EXPECT_EQ(a.PositionOrder(), b.PositionOrder());
   EXPECT_EQ(a.AttachNs(0, 0), b.AttachNs(0, 0));
   EXPECT_EQ(a.ReactNs("rotate", 1), b.ReactNs("rotate", 1));
-  bool any_differs = a.PositionOrder() != c.PositionOrder() || a.AttachNs(0, 0) != c.AttachNs(0, 0) ||
+  bool any_differs = a.PositionOrder() != c.PositionOrder() ||
+                     a.AttachNs(0, 0) != c.AttachNs(0, 0) ||
                      a.ReachNs("leg", 0) != c.ReachNs("leg", 0);
   EXPECT_TRUE(any_differs);
 }

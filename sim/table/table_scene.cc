@@ -24,8 +24,8 @@ Eigen::Isometry3d CapsulePose(const Eigen::Vector3d& a, const Eigen::Vector3d& b
   pose.translation() = (a + b) / 2;
   const Eigen::Vector3d d = b - a;
   if (d.norm() > 1e-12) {
-    pose.linear() =
-        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d.normalized()).toRotationMatrix();
+    pose.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d.normalized())
+                        .toRotationMatrix();
   }
   return pose;
 }
@@ -45,7 +45,8 @@ Status TableScene::Build() {
   if (!robot.ok()) return robot.status().Prefixed("table scene: robot");
   robot_ = std::make_unique<RobotModel>(std::move(*robot));
   robot_->set_base_pose(config_.robot_base);
-  HRC_RETURN_IF_ERROR(PhysicsWorld::ValidateConfig(config_.physics).Prefixed("table scene: physics"));
+  HRC_RETURN_IF_ERROR(
+      PhysicsWorld::ValidateConfig(config_.physics).Prefixed("table scene: physics"));
   physics_ = std::make_unique<PhysicsWorld>(config_.physics);
 
   const WorkTableGeometry& wt = config_.work_table;
@@ -62,32 +63,39 @@ Status TableScene::Build() {
   // the robot than the table's middle.
   const double cx = wt.centre_xy.x();
   const double top_x = cx - 0.10;
-  HRC_RETURN_IF_ERROR(add(TabletopSpec(st, At(top_x, 0, top_z + st.top_size.z() / 2)),
-                          &tabletop_));
+  HRC_RETURN_IF_ERROR(add(TabletopSpec(st, At(top_x, 0, top_z + st.top_size.z() / 2)), &tabletop_));
   // The legs lie on their sides along y, in two staggered rows between the tabletop and
   // the person.
   const double leg_x = top_x + st.top_size.x() / 2 + 0.08;
   for (int i = 0; i < 4; ++i) {
     Eigen::Isometry3d pose = At(leg_x + 0.05 * (i % 2), -0.36 + 0.24 * i, top_z + st.leg_radius);
     pose.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    HRC_RETURN_IF_ERROR(add(LegSpec(st, pose, "leg" + std::to_string(i)), &legs_[static_cast<size_t>(i)]));
+    HRC_RETURN_IF_ERROR(
+        add(LegSpec(st, pose, "leg" + std::to_string(i)), &legs_[static_cast<size_t>(i)]));
   }
 
   // The robot's capsules at q = 0 with the neck pitched down.
   q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot_->dof()));
   q_[static_cast<Eigen::Index>(kHeadPitch)] = kStartNeckPitch;
   const auto caps = robot_->Capsules(q_);
+  // A kinematic capsule body, moved by SetRobot / SetPerson.
+  auto add_capsule = [&](const std::string& name, const Eigen::Vector3d& a,
+                         const Eigen::Vector3d& b, double radius, std::vector<BodyId>* out) {
+    BodySpec spec;
+    spec.name = name;
+    spec.shape = Shape::Capsule(radius, std::max((b - a).norm() / 2, kMinHalfLength));
+    spec.kinematic = true;
+    spec.pose = CapsulePose(a, b);
+    BodyId id{};
+    HRC_RETURN_IF_ERROR(add(spec, &id));
+    out->push_back(id);
+    return Status();
+  };
   for (size_t i = 0; i < caps.size(); ++i) {
     const Capsule& c = caps[i].capsule;
-    BodySpec spec;
-    spec.name = "robot/" + std::to_string(i) + "/" + robot_->links()[static_cast<size_t>(caps[i].link)].name;
-    spec.shape = Shape::Capsule(c.radius, std::max((c.b - c.a).norm() / 2, kMinHalfLength));
-    spec.kinematic = true;
-    spec.pose = CapsulePose(c.a, c.b);
-    Kinematic k;
-    HRC_RETURN_IF_ERROR(add(spec, &k.body));
-    k.radius = c.radius;
-    robot_bodies_.push_back(k);
+    const std::string& link = robot_->links()[static_cast<size_t>(caps[i].link)].name;
+    HRC_RETURN_IF_ERROR(
+        add_capsule("robot/" + std::to_string(i) + "/" + link, c.a, c.b, c.radius, &robot_bodies_));
     robot_body_link_.push_back(caps[i].link);
   }
 
@@ -97,29 +105,21 @@ Status TableScene::Build() {
   left_ = SolveArm(body, Side::kLeft, Eigen::Vector3d(edge_x - 0.1, -0.15, top_z + 0.12));
   right_ = SolveArm(body, Side::kRight, Eigen::Vector3d(edge_x - 0.1, 0.15, top_z + 0.12));
   for (const BodyCapsule& c : BodyCapsules(body, left_, right_)) {
-    BodySpec spec;
-    spec.name = "person/" + c.name;
-    spec.shape = Shape::Capsule(c.radius, std::max((c.b - c.a).norm() / 2, kMinHalfLength));
-    spec.kinematic = true;
-    spec.pose = CapsulePose(c.a, c.b);
-    Kinematic k;
-    HRC_RETURN_IF_ERROR(add(spec, &k.body));
-    k.radius = c.radius;
-    person_bodies_.push_back(k);
+    HRC_RETURN_IF_ERROR(add_capsule("person/" + c.name, c.a, c.b, c.radius, &person_bodies_));
   }
   return Status();
 }
 
 BodyId TableScene::hand(Side side) const {
   // BodyCapsules' order: torso, left upper arm, forearm, hand, right upper arm, forearm, hand.
-  return person_bodies_[side == Side::kLeft ? 3 : 6].body;
+  return person_bodies_[side == Side::kLeft ? 3 : 6];
 }
 
 std::optional<BodyId> TableScene::RobotLinkBody(const std::string& link) const {
   const auto index = robot_->LinkIndex(link);
   if (!index) return std::nullopt;
   for (size_t i = 0; i < robot_bodies_.size(); ++i) {
-    if (robot_body_link_[i] == *index) return robot_bodies_[i].body;
+    if (robot_body_link_[i] == *index) return robot_bodies_[i];
   }
   return std::nullopt;
 }
@@ -132,8 +132,8 @@ Status TableScene::SetRobot(const Eigen::VectorXd& q) {
   q_ = robot_->Clamp(q);
   const auto caps = robot_->Capsules(q_);
   for (size_t i = 0; i < caps.size() && i < robot_bodies_.size(); ++i) {
-    HRC_RETURN_IF_ERROR(physics_->SetKinematicPose(robot_bodies_[i].body,
-                                                   CapsulePose(caps[i].capsule.a, caps[i].capsule.b)));
+    HRC_RETURN_IF_ERROR(physics_->SetKinematicPose(
+        robot_bodies_[i], CapsulePose(caps[i].capsule.a, caps[i].capsule.b)));
   }
   return Status();
 }
@@ -143,15 +143,13 @@ Status TableScene::SetPerson(const ArmPose& left, const ArmPose& right) {
   right_ = right;
   const auto caps = BodyCapsules(config_.person, left_, right_);
   for (size_t i = 0; i < caps.size() && i < person_bodies_.size(); ++i) {
-    HRC_RETURN_IF_ERROR(physics_->SetKinematicPose(person_bodies_[i].body,
-                                                   CapsulePose(caps[i].a, caps[i].b)));
+    HRC_RETURN_IF_ERROR(
+        physics_->SetKinematicPose(person_bodies_[i], CapsulePose(caps[i].a, caps[i].b)));
   }
   return Status();
 }
 
-Eigen::Isometry3d TableScene::CameraPose() const {
-  return *robot_->FramePose(q_, kCameraFrame);
-}
+Eigen::Isometry3d TableScene::CameraPose() const { return *robot_->FramePose(q_, kCameraFrame); }
 
 const Scene& TableScene::BuildScene() {
   scene_.primitives.clear();
@@ -166,10 +164,9 @@ const Scene& TableScene::BuildScene() {
                                              config_.tabletop_albedo, kLabelTabletop));
   for (int i = 0; i < 4; ++i) {
     const BodySpec& leg = physics_->Spec(legs_[static_cast<size_t>(i)]);
-    scene_.primitives.push_back(Primitive::Cylinder(physics_->PoseOf(legs_[static_cast<size_t>(i)]),
-                                                    leg.shape.radius, leg.shape.half_length,
-                                                    config_.leg_albedo,
-                                                    static_cast<uint16_t>(kLabelLeg0 + i)));
+    scene_.primitives.push_back(Primitive::Cylinder(
+        physics_->PoseOf(legs_[static_cast<size_t>(i)]), leg.shape.radius, leg.shape.half_length,
+        config_.leg_albedo, static_cast<uint16_t>(kLabelLeg0 + i)));
   }
   const auto caps = robot_->Capsules(q_);
   for (size_t i = 0; i < caps.size(); ++i) {

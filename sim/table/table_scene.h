@@ -9,13 +9,12 @@
 // Not thread-safe: one thread (the world's) calls every member.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "hrc/status.hpp"
 #include "sim/physics/physics_world.h"
@@ -96,19 +95,14 @@ class TableScene {
   explicit TableScene(const TableSceneConfig& config);
   Status Build();
 
-  struct Kinematic {
-    BodyId body{};
-    double radius = 0;
-  };
-
   TableSceneConfig config_;
   std::unique_ptr<RobotModel> robot_;
   std::unique_ptr<PhysicsWorld> physics_;
   BodyId work_table_{}, tabletop_{};
   std::array<BodyId, 4> legs_{};
-  std::vector<Kinematic> robot_bodies_;   // one per RobotModel::Capsules entry, in order
-  std::vector<int> robot_body_link_;      // its link index
-  std::vector<Kinematic> person_bodies_;  // one per BodyCapsules entry, in order
+  std::vector<BodyId> robot_bodies_;   // one per RobotModel::Capsules entry, in order
+  std::vector<int> robot_body_link_;   // its link index
+  std::vector<BodyId> person_bodies_;  // one per BodyCapsules entry, in order
   Eigen::VectorXd q_;
   ArmPose left_, right_;
   Scene scene_;

@@ -153,7 +153,10 @@ TEST(TableScene, APartThePersonCarriesMovesWithTheHand) {
   for (int k = 1; k <= 120; ++k) {
     const Eigen::Vector3d target =
         MinJerk(start.wrist, start.wrist + Eigen::Vector3d(-0.12, -0.05, 0.10), k / 120.0);
-    ASSERT_TRUE(scene->SetPerson(scene->arm(Side::kLeft), SolveArm(scene->config().person, Side::kRight, target)).ok());
+    ASSERT_TRUE(scene
+                    ->SetPerson(scene->arm(Side::kLeft),
+                                SolveArm(scene->config().person, Side::kRight, target))
+                    .ok());
     w.Step(1);
   }
   const Eigen::Isometry3d rel1 = w.PoseOf(hand).inverse() * w.PoseOf(leg);

@@ -90,6 +90,9 @@ TEST(Planned, ReachesTheEnumerationOptimumOn50SmallInstances) {
     SimOptions so;
     so.policy = Policy::kPlanned;
     so.seed = seed;
+    // A twentieth of the default budget: these instances need far less, and the default's
+    // 1.2M placements per decision took 150 s for the 50 under the sanitizers (Debug).
+    so.budget.placements = PlannerBudget{}.placements / 20;
     auto sim = Simulate(inst, so);
     ASSERT_TRUE(sim.ok()) << sim.status().ToString();
     EXPECT_NEAR(sim->makespan_s, ex.makespan, 1e-6) << inst.name;

@@ -29,7 +29,7 @@ set(_rules
   "sim/draw|hrc/,sim/draw/"
   "sim/render|hrc/,sim/draw/,sim/render/"
   "sim/robot|hrc/,sim/draw/,sim/robot/"
-  "sim/physics|hrc/,sim/physics/"
+  "sim/physics|hrc/,sim/draw/,sim/physics/"
   "sim/table|hrc/,cell/,sim/table/,sim/draw/,sim/render/,sim/robot/,sim/physics/"
   "examples|hrc/"
 )

@@ -5,14 +5,28 @@
 // Not a stream generator: for many draws per frame (sensor noise) use a seeded stream.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string_view>
 
 namespace hrc::sim {
 
+inline constexpr uint64_t kFnv1aOffset = 0xcbf29ce484222325ull;
+
+// FNV-1a, 64-bit, continued over n more bytes from the running hash h (start from
+// kFnv1aOffset): hashes of several pieces chain through h.
+inline uint64_t Fnv1aAppend(uint64_t h, const void* data, size_t n) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) {
+    h ^= b[i];
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
 // FNV-1a, 64-bit, of the key's bytes.
 constexpr uint64_t Fnv1a(std::string_view s) {
-  uint64_t h = 0xcbf29ce484222325ull;
+  uint64_t h = kFnv1aOffset;
   for (unsigned char c : s) {
     h ^= c;
     h *= 0x100000001b3ull;

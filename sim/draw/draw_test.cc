@@ -13,6 +13,8 @@ TEST(Draw, Fnv1aMatchesTheReferenceVectors) {
   EXPECT_EQ(Fnv1a(""), 0xcbf29ce484222325ull);
   EXPECT_EQ(Fnv1a("a"), 0xaf63dc4c8601ec8cull);
   EXPECT_EQ(Fnv1a("foobar"), 0x85944171f73967e8ull);
+  // The running form, in pieces, is the same hash.
+  EXPECT_EQ(Fnv1aAppend(Fnv1aAppend(kFnv1aOffset, "foo", 3), "bar", 3), Fnv1a("foobar"));
 }
 
 TEST(Draw, SplitMixMatchesTheReferenceSequence) {

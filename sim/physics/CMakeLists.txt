@@ -7,6 +7,6 @@ add_library(hrc_sim_physics STATIC physics_world.cc snapshot.cc table_cell.cc)
 hrc_defaults(hrc_sim_physics)
 hrc_export_folders(hrc_sim_physics sim/physics)
 target_include_directories(hrc_sim_physics SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
-target_link_libraries(hrc_sim_physics PUBLIC hrc_api Eigen3::Eigen PRIVATE ${BULLET_LIBRARIES})
+target_link_libraries(hrc_sim_physics PUBLIC hrc_api Eigen3::Eigen PRIVATE ${BULLET_LIBRARIES} hrc_sim_draw)
 
 hrc_test(physics_test SOURCES physics_test.cc LIBS hrc_sim_physics TIMEOUT 120)

@@ -3,6 +3,7 @@
 // "Snapshot format"). Every multi-byte field is little-endian; floats are their IEEE-754 bits.
 #include <cstring>
 
+#include "sim/draw/draw.h"
 #include "sim/physics/world_internal.h"
 
 namespace hrc::sim {
@@ -11,16 +12,9 @@ namespace {
 
 constexpr char kMagic[8] = {'H', 'R', 'C', 'P', 'H', 'Y', 'S', '\0'};
 constexpr uint32_t kVersion = 1;
-constexpr uint64_t kFnvOffset = 0xcbf29ce484222325ULL;
-constexpr uint64_t kFnvPrime = 0x100000001b3ULL;
+constexpr uint64_t kFnvOffset = kFnv1aOffset;
 
-void Fnv(uint64_t& h, const void* p, size_t n) {
-  const auto* b = static_cast<const uint8_t*>(p);
-  for (size_t i = 0; i < n; ++i) {
-    h ^= b[i];
-    h *= kFnvPrime;
-  }
-}
+void Fnv(uint64_t& h, const void* p, size_t n) { h = Fnv1aAppend(h, p, n); }
 template <class T>
 void FnvOf(uint64_t& h, T v) {
   uint8_t b[sizeof(T)];
